@@ -1,0 +1,50 @@
+# Helpers shared by every project target: warnings and sanitizers on project code only, one
+# precompiled <torch/torch.h> reused by all targets that include libtorch, tcmalloc for executables.
+
+add_library(flexmap_warnings INTERFACE)
+target_compile_options(flexmap_warnings INTERFACE -Wall -Wextra)
+if(FLEXMAP_SANITIZE STREQUAL "address")
+  target_compile_options(flexmap_warnings INTERFACE -fsanitize=address -fno-omit-frame-pointer)
+  target_link_options(flexmap_warnings INTERFACE -fsanitize=address)
+elseif(FLEXMAP_SANITIZE STREQUAL "undefined")
+  target_compile_options(flexmap_warnings INTERFACE -fsanitize=undefined -fno-omit-frame-pointer)
+  target_link_options(flexmap_warnings INTERFACE -fsanitize=undefined)
+elseif(NOT FLEXMAP_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "FLEXMAP_SANITIZE must be empty, 'address' or 'undefined' (got '${FLEXMAP_SANITIZE}')")
+endif()
+
+# The precompiled header: built once in flexmap_pch, reused by every target that includes torch.
+add_library(flexmap_pch OBJECT ${PROJECT_SOURCE_DIR}/cmake/pch_stub.cpp)
+target_link_libraries(flexmap_pch PUBLIC ${TORCH_LIBRARIES} flexmap_warnings)
+target_precompile_headers(flexmap_pch PRIVATE <torch/torch.h>)
+
+# flexmap_use_pch(<target>): give <target> the shared precompiled header.
+function(flexmap_use_pch target)
+  target_precompile_headers(${target} REUSE_FROM flexmap_pch)
+endfunction()
+
+# flexmap_executable(<target> <sources...>): an app, benchmark or test binary.
+function(flexmap_executable target)
+  add_executable(${target} ${ARGN})
+  target_link_libraries(${target} PRIVATE flexmap flexmap_warnings)
+  flexmap_use_pch(${target})
+  if(FLEXMAP_USE_TCMALLOC AND NOT FLEXMAP_SANITIZE)
+    # tcmalloc first, and kept even though nothing references it by symbol.
+    target_link_libraries(${target} PRIVATE -Wl,--no-as-needed ${FLEXMAP_TCMALLOC} -Wl,--as-needed)
+  endif()
+endfunction()
+
+# flexmap_area(<area> SOURCES <files...> [DEPS <targets...>] [TORCH]): the library of one area,
+# flexmap_<area>, added to the umbrella target `flexmap`. TORCH gives it libtorch and the shared PCH.
+function(flexmap_area area)
+  cmake_parse_arguments(ARG "TORCH" "" "SOURCES;DEPS" ${ARGN})
+  set(target flexmap_${area})
+  add_library(${target} STATIC ${ARG_SOURCES})
+  target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${target} PUBLIC ${ARG_DEPS} PRIVATE flexmap_warnings)
+  if(ARG_TORCH)
+    target_link_libraries(${target} PUBLIC ${TORCH_LIBRARIES})
+    flexmap_use_pch(${target})
+  endif()
+  target_link_libraries(flexmap INTERFACE ${target})
+endfunction()

@@ -1,0 +1,8 @@
+# Named camera configurations of the Argoverse 2 ring (DESIGN.md section 3).
+data:
+  camera_configs:
+    _delete_: true
+    front: [ring_front_center]
+    rear: [ring_rear_left, ring_rear_right]
+    full: [ring_front_center, ring_front_left, ring_front_right, ring_rear_left, ring_rear_right,
+           ring_side_left, ring_side_right]

@@ -1,0 +1,9 @@
+# One static library per area (DESIGN.md section 5); `flexmap` links them all.
+add_library(flexmap INTERFACE)
+
+add_subdirectory(core)
+foreach(area geometry data model train eval export)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
+    add_subdirectory(${area})
+  endif()
+endforeach()

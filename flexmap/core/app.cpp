@@ -1,0 +1,84 @@
+#include "flexmap/core/app.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <thread>
+
+#include <c10/util/Exception.h>
+#include <torch/torch.h>
+
+#include "flexmap/core/atomic_file.h"
+#include "flexmap/core/error.h"
+#include "flexmap/core/logging.h"
+
+namespace flexmap {
+
+namespace {
+
+// The first line of a message (libtorch errors carry a backtrace after it).
+std::string first_line(const std::string& text) {
+  const auto nl = text.find('\n');
+  return nl == std::string::npos ? text : text.substr(0, nl);
+}
+
+void set_intra_op_threads(int64_t requested) {
+  // libtorch's default counts physical cores (1 on a 2-vCPU machine); 0 here means every core.
+  const int64_t n = requested > 0 ? requested : std::max<int64_t>(1, std::thread::hardware_concurrency());
+  if (at::get_num_threads() != n) torch::set_num_threads(static_cast<int>(n));
+}
+
+void print_error(const std::string& app, const std::string& message) {
+  shutdown_logging();
+  std::fprintf(stderr, "%s: error: %s\n", app.c_str(), message.c_str());
+  std::fflush(stderr);
+}
+
+int run_app_unguarded(const AppSpec& spec, int argc, char** argv, const std::function<int(AppContext&)>& body) {
+  init_logging({spec.name, "info", ""});
+  set_intra_op_threads(0);  // every core until the config says otherwise
+  AppContext ctx{spec, CommandLine::parse(spec, argc, argv), std::nullopt, ""};
+  if (ctx.cli.help_requested()) {
+    std::fputs(CommandLine::help_text(spec).c_str(), stdout);
+    return 0;
+  }
+  if (spec.uses_config) {
+    ctx.config = load_experiment_config(ctx.cli.config_file(), ctx.cli.overrides());
+    const auto& run = ctx.config->options.run();
+    ctx.work_dir = resolve_work_dir(ctx.config->options, ctx.cli.work_dir());
+    std::error_code ec;
+    std::filesystem::create_directories(ctx.work_dir, ec);
+    if (ec) throw runtime_error(ctx.work_dir, "cannot create work dir: " + ec.message());
+    init_logging({spec.name, run.log_level(), ctx.work_dir + "/log.txt"});
+    const std::string resolved = ctx.work_dir + "/config.yaml";
+    write_file_atomic(resolved, resolved_config_yaml(ctx.config->options));
+    spdlog::info("{}: config {} is valid; resolved config written to {}", spec.name, ctx.cli.config_file(), resolved);
+    set_intra_op_threads(run.num_threads());
+    if (ctx.cli.check_config_only()) return 0;
+  }
+  return body(ctx);
+}
+
+}  // namespace
+
+int run_app(const AppSpec& spec, int argc, char** argv, const std::function<int(AppContext&)>& body) {
+  try {
+    const int code = run_app_unguarded(spec, argc, argv, body);
+    shutdown_logging();
+    return code;
+  } catch (const Error& e) {
+    print_error(spec.name, e.what());
+    return e.exit_code();
+  } catch (const c10::Error& e) {
+    print_error(spec.name, "libtorch: " + first_line(e.what_without_backtrace()));
+    return 1;
+  } catch (const std::exception& e) {
+    print_error(spec.name, e.what());
+    return 1;
+  }
+}
+
+void not_available_yet(const std::string& what, const std::string& issue) {
+  throw runtime_error("", what + " is not available yet (" + issue + "); the config was validated, nothing was run");
+}
+
+}  // namespace flexmap

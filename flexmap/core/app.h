@@ -1,0 +1,27 @@
+#pragma once
+// The shared main() of every app: parses the command line, loads and validates the config, sets up
+// the work dir (resolved config.yaml, log.txt), then runs the app body. Every flexmap::Error is
+// caught here and printed as one line "<app>: error: <message>"; the exit code is 2 for usage and
+// config errors and 1 for runtime failures.
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "flexmap/core/command_line.h"
+#include "flexmap/core/experiment_config.h"
+
+namespace flexmap {
+
+struct AppContext {
+  const AppSpec& spec;
+  CommandLine cli;
+  std::optional<ExperimentConfig> config;  // set when spec.uses_config
+  std::string work_dir;                    // created; holds config.yaml and log.txt
+};
+
+int run_app(const AppSpec& spec, int argc, char** argv, const std::function<int(AppContext&)>& body);
+
+// For the apps whose capability has not landed yet: a runtime error (exit 1) that says so.
+[[noreturn]] void not_available_yet(const std::string& what, const std::string& issue);
+
+}  // namespace flexmap

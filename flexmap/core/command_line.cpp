@@ -1,0 +1,99 @@
+#include "flexmap/core/command_line.h"
+
+#include <algorithm>
+
+#include "flexmap/core/error.h"
+
+namespace flexmap {
+
+namespace {
+
+std::vector<OptionSpec> all_options(const AppSpec& spec) {
+  std::vector<OptionSpec> options;
+  if (spec.uses_config) {
+    options.push_back({"config", "FILE", "experiment config (YAML, `_base_` inheritance)", false});
+    options.push_back({"set", "KEY=VALUE", "override a config value, e.g. model.decoder.num_layers=2 (repeatable)", true});
+    options.push_back({"work-dir", "DIR", "run folder (default: run.work_dir, else work_dirs/<run.name>)", false});
+    options.push_back({"check-config", "", "validate the config, write the resolved config.yaml and exit", false});
+  }
+  options.insert(options.end(), spec.options.begin(), spec.options.end());
+  options.push_back({"help", "", "show this help and exit", false});
+  return options;
+}
+
+}  // namespace
+
+std::string CommandLine::help_text(const AppSpec& spec) {
+  std::string text = "usage: " + spec.name + (spec.uses_config ? " --config FILE [options]" : " [options]") +
+                     "\n\n" + spec.summary + "\n\noptions:\n";
+  for (const auto& o : all_options(spec)) {
+    std::string left = "  --" + o.name + (o.value_name.empty() ? "" : " " + o.value_name);
+    if (left.size() < 28) left.resize(28, ' ');
+    else left += "  ";
+    text += left + o.help + "\n";
+  }
+  return text;
+}
+
+CommandLine CommandLine::parse(const AppSpec& spec, int argc, char** argv) {
+  std::vector<std::string> args;
+  for (int i = 1; i < argc; ++i) args.emplace_back(argv[i]);
+  return parse(spec, args);
+}
+
+CommandLine CommandLine::parse(const AppSpec& spec, const std::vector<std::string>& args) {
+  const auto options = all_options(spec);
+  CommandLine cli;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& arg = args[i];
+    if (arg == "-h" || arg == "--help") {
+      cli.help_ = true;
+      continue;
+    }
+    if (arg.rfind("--", 0) != 0 || arg.size() == 2) {
+      throw usage_error("unexpected argument '" + arg + "' (see " + spec.name + " --help)");
+    }
+    std::string name = arg.substr(2);
+    std::optional<std::string> inline_value;
+    if (const auto eq = name.find('='); eq != std::string::npos) {
+      inline_value = name.substr(eq + 1);
+      name.resize(eq);
+    }
+    const auto it = std::find_if(options.begin(), options.end(), [&](const OptionSpec& o) { return o.name == name; });
+    if (it == options.end()) throw usage_error("unknown option --" + name + " (see " + spec.name + " --help)");
+    std::string value;
+    if (it->value_name.empty()) {
+      if (inline_value) throw usage_error("option --" + name + " takes no value");
+    } else if (inline_value) {
+      value = *inline_value;
+    } else {
+      if (i + 1 >= args.size()) throw usage_error("option --" + name + " needs a value " + it->value_name);
+      value = args[++i];
+    }
+    if (!it->value_name.empty() && value.empty()) throw usage_error("option --" + name + " needs a non-empty value");
+    auto& slot = cli.values_[name];
+    if (!slot.empty() && !it->repeatable) throw usage_error("option --" + name + " given twice");
+    slot.push_back(value);
+  }
+  if (cli.help_) return cli;
+  if (spec.uses_config) {
+    const auto config = cli.value("config");
+    if (!config) throw usage_error("missing --config FILE (see " + spec.name + " --help)");
+    cli.config_ = *config;
+    cli.overrides_ = cli.values("set");
+  }
+  return cli;
+}
+
+std::optional<std::string> CommandLine::value(const std::string& name) const {
+  const auto it = values_.find(name);
+  if (it == values_.end() || it->second.empty()) return std::nullopt;
+  return it->second.back();
+}
+
+std::vector<std::string> CommandLine::values(const std::string& name) const {
+  const auto it = values_.find(name);
+  return it == values_.end() ? std::vector<std::string>{} : it->second;
+}
+
+}  // namespace flexmap

@@ -1,0 +1,52 @@
+#pragma once
+// The command line shared by every app: --help, --config FILE, --set KEY=VALUE (repeatable),
+// --work-dir DIR, --check-config, plus options an app declares for itself. `--opt value` and
+// `--opt=value` are both accepted. Errors are flexmap::Error of kind kUsage (exit code 2).
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace flexmap {
+
+struct OptionSpec {
+  std::string name;        // without the leading "--"
+  std::string value_name;  // "" = a flag without a value
+  std::string help;
+  bool repeatable = false;
+};
+
+struct AppSpec {
+  std::string name;     // "flexmap_train"
+  std::string summary;  // one sentence for --help
+  bool uses_config = true;  // false: --config/--set/--work-dir/--check-config are not offered
+  std::vector<OptionSpec> options;  // app-specific
+};
+
+class CommandLine {
+ public:
+  static CommandLine parse(const AppSpec& spec, const std::vector<std::string>& args);
+  static CommandLine parse(const AppSpec& spec, int argc, char** argv);
+
+  bool help_requested() const { return help_; }
+  static std::string help_text(const AppSpec& spec);
+
+  // Value of a single-valued option, or nullopt when not given.
+  std::optional<std::string> value(const std::string& name) const;
+  // Every value of a repeatable option, in order.
+  std::vector<std::string> values(const std::string& name) const;
+  bool flag(const std::string& name) const { return values_.count(name) > 0; }
+
+  const std::string& config_file() const { return config_; }
+  const std::vector<std::string>& overrides() const { return overrides_; }
+  std::optional<std::string> work_dir() const { return value("work-dir"); }
+  bool check_config_only() const { return flag("check-config"); }
+
+ private:
+  bool help_ = false;
+  std::string config_;
+  std::vector<std::string> overrides_;
+  std::map<std::string, std::vector<std::string>> values_;
+};
+
+}  // namespace flexmap

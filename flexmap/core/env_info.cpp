@@ -1,0 +1,116 @@
+#include "flexmap/core/env_info.h"
+
+#include <dlfcn.h>
+
+#include <chrono>
+#include <climits>
+#include <cstdlib>
+#include <fstream>
+#include <thread>
+
+#include <geos_c.h>
+#include <opencv2/core/version.hpp>
+#include <spdlog/version.h>
+#include <torch/torch.h>
+
+#include "flexmap/core/error.h"
+
+namespace flexmap {
+
+namespace {
+
+std::string real_path(const char* path) {
+  char buf[PATH_MAX];
+  return ::realpath(path, buf) ? std::string(buf) : std::string(path);
+}
+
+bool contains(const std::string& s, const char* what) { return s.find(what) != std::string::npos; }
+
+}  // namespace
+
+BlasInfo detect_blas() {
+  BlasInfo info;
+  // libtorch resolves sgemm_ through the dynamic linker; whichever library provides it is the BLAS.
+  if (void* sym = ::dlsym(RTLD_DEFAULT, "sgemm_")) {
+    Dl_info dl{};
+    if (::dladdr(sym, &dl) != 0 && dl.dli_fname) info.library = real_path(dl.dli_fname);
+  }
+  using ConfigFn = char* (*)();
+  if (auto fn = reinterpret_cast<ConfigFn>(::dlsym(RTLD_DEFAULT, "openblas_get_config"))) {
+    info.is_openblas = true;
+    info.config = fn();
+  }
+  info.is_openblas = info.is_openblas || contains(info.library, "openblas");
+  info.is_reference = !info.is_openblas && (contains(info.library, "/blas/libblas") || contains(info.library, "refblas"));
+  return info;
+}
+
+bool tcmalloc_loaded() {
+  if (::dlsym(RTLD_DEFAULT, "tc_malloc") != nullptr) return true;
+  std::ifstream maps("/proc/self/maps");
+  std::string line;
+  while (std::getline(maps, line)) {
+    if (contains(line, "libtcmalloc")) return true;
+  }
+  return false;
+}
+
+double measure_matmul_gflops(int64_t n, double min_seconds) {
+  torch::NoGradGuard no_grad;
+  const auto a = torch::randn({n, n});
+  const auto b = torch::randn({n, n});
+  auto c = torch::empty({n, n});
+  torch::mm_out(c, a, b);  // warm-up
+  double best = 0.0;
+  const auto start = std::chrono::steady_clock::now();
+  do {
+    const auto t0 = std::chrono::steady_clock::now();
+    torch::mm_out(c, a, b);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    best = std::max(best, 2.0 * static_cast<double>(n) * n * n / s * 1e-9);
+  } while (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() < min_seconds);
+  return best;
+}
+
+EnvReport collect_env_report(bool measure_matmul) {
+  EnvReport r;
+  auto add = [&](const std::string& k, const std::string& v) { r.rows.emplace_back(k, v); };
+  add("libtorch", std::string(TORCH_VERSION) + " (TORCH_VERSION_MAJOR " + std::to_string(TORCH_VERSION_MAJOR) + ")");
+  const bool cuda = torch::cuda::is_available();
+  add("CUDA", cuda ? "available, " + std::to_string(torch::cuda::device_count()) + " device(s)" : "not available");
+  add("cuDNN", torch::cuda::cudnn_is_available() ? "available" : "not available");
+  add("OpenCV", CV_VERSION);
+  add("GEOS", GEOSversion());
+  add("spdlog", std::to_string(SPDLOG_VER_MAJOR) + "." + std::to_string(SPDLOG_VER_MINOR) + "." +
+                    std::to_string(SPDLOG_VER_PATCH));
+  add("hardware threads", std::to_string(std::thread::hardware_concurrency()));
+  add("intra-op threads", std::to_string(at::get_num_threads()) + " (flexmap sets run.num_threads, 0 = every core)");
+  add("inter-op threads", std::to_string(at::get_num_interop_threads()));
+  std::string devices = "cpu";
+  for (int64_t i = 0; cuda && i < static_cast<int64_t>(torch::cuda::device_count()); ++i) devices += ", cuda:" + std::to_string(i);
+  add("devices", devices);
+
+  const BlasInfo blas = detect_blas();
+  add("BLAS", (blas.is_openblas ? "OpenBLAS" : blas.is_reference ? "reference BLAS" : "unknown") +
+                  std::string(blas.library.empty() ? "" : " (" + blas.library + ")"));
+  if (!blas.config.empty()) add("OpenBLAS config", blas.config);
+  if (const char* core = std::getenv("OPENBLAS_CORETYPE")) add("OPENBLAS_CORETYPE", core);
+  if (blas.is_reference) {
+    r.warnings.push_back("libtorch runs its matrix products on the reference BLAS (about 30x slower): "
+                         "install libopenblas0-pthread (scripts/install_deps.sh)");
+  } else if (!blas.is_openblas) {
+    r.warnings.push_back("could not tell which BLAS provides sgemm_; matrix products may be slow");
+  }
+  const bool tc = tcmalloc_loaded();
+  add("allocator", tc ? "tcmalloc" : "glibc malloc");
+  if (!tc) r.warnings.push_back("tcmalloc is not loaded: large tensor allocations pay page faults (10x+ on attention)");
+  if (measure_matmul) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.1f GFLOP/s (2048^3, %d threads)", measure_matmul_gflops(2048, 1.0),
+                  at::get_num_threads());
+    add("fp32 matmul", buf);
+  }
+  return r;
+}
+
+}  // namespace flexmap

@@ -1,0 +1,71 @@
+#pragma once
+// The root of the configuration tree: one section per area. Each section's struct lives with its
+// area (header-only option structs); this file only assembles them.
+#include <cstdint>
+#include <string>
+
+#include <torch/arg.h>
+
+#include "flexmap/data/data_options.h"
+#include "flexmap/eval/eval_options.h"
+#include "flexmap/export/export_options.h"
+#include "flexmap/model/model_options.h"
+#include "flexmap/train/train_options.h"
+
+namespace flexmap {
+
+struct RunOptions {
+  TORCH_ARG(std::string, name) = "";
+  TORCH_ARG(int64_t, seed) = 0;
+  TORCH_ARG(std::string, work_dir) = "";   // "" = work_dirs/<name>; --work-dir overrides
+  TORCH_ARG(int64_t, num_threads) = 0;     // intra-op threads; 0 = all cores
+  TORCH_ARG(std::string, device) = "cpu";  // cpu | cuda | cuda:N
+  TORCH_ARG(std::string, log_level) = "info";
+
+ public:
+  template <class V> void visit(V& v) {
+    v.required("name", name());
+    v("seed", seed());
+    v("work_dir", work_dir());
+    v("num_threads", num_threads());
+    v("device", device());
+    v("log_level", log_level());
+    v.check(!name().empty(), "name", "must not be empty");
+    v.check(num_threads() >= 0, "num_threads", "must be >= 0");
+    v.check(device() == "cpu" || device().rfind("cuda", 0) == 0, "device", "must be cpu, cuda or cuda:N");
+    v.check(log_level() == "trace" || log_level() == "debug" || log_level() == "info" || log_level() == "warn" ||
+                log_level() == "error",
+            "log_level", "must be one of trace, debug, info, warn, error");
+  }
+};
+
+struct ExperimentOptions {
+  TORCH_ARG(RunOptions, run) = {};
+  TORCH_ARG(model::ModelOptions, model) = {};
+  TORCH_ARG(data::DataOptions, data) = {};
+  TORCH_ARG(train::TrainOptions, train) = {};
+  TORCH_ARG(eval::EvalOptions, eval) = {};
+  TORCH_ARG(export_::ExportOptions, export_options) = {};
+
+ public:
+  template <class V> void visit(V& v) {
+    v.required("run", run());
+    v("model", model());
+    v("data", data());
+    v("train", train());
+    v("eval", eval());
+    v("export", export_options());
+    for (const auto& name : train().camera_configs()) {
+      v.check(data().camera_configs().count(name) > 0, "train.camera_configs",
+              "'" + name + "' is not defined under data.camera_configs");
+    }
+    for (const auto& name : eval().camera_configs()) {
+      v.check(data().camera_configs().count(name) > 0, "eval.camera_configs",
+              "'" + name + "' is not defined under data.camera_configs");
+    }
+    v.check(data().camera_configs().count(export_options().camera_config()) > 0, "export.camera_config",
+            "'" + export_options().camera_config() + "' is not defined under data.camera_configs");
+  }
+};
+
+}  // namespace flexmap

@@ -1,0 +1,22 @@
+#pragma once
+// Logging through spdlog: console (stderr) and, once a run has a work dir, <work_dir>/log.txt.
+// Library code logs with spdlog::info/warn/... directly; apps call init_logging once.
+#include <string>
+
+#include <spdlog/spdlog.h>
+
+namespace flexmap {
+
+struct LogOptions {
+  std::string app_name = "flexmap";
+  std::string level = "info";  // trace | debug | info | warn | error
+  std::string log_file;        // "" = console only
+};
+
+// Installs the default logger. Safe to call again (e.g. once the work dir is known).
+void init_logging(const LogOptions& options);
+
+// Flushes and drops the file sink (before an app exits).
+void shutdown_logging();
+
+}  // namespace flexmap

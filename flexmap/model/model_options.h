@@ -1,0 +1,123 @@
+#pragma once
+// Options of the FlexMap model (YAML node `model`): geometry transformer, pyramid fusion,
+// spatial-temporal enhancer and camera-aware decoder (DESIGN.md 1.1-1.4). Paper sizes:
+// configs/_base_/model/flexmap_paper.yaml; CPU preset: configs/_base_/model/flexmap_tiny.yaml.
+#include <cstdint>
+#include <vector>
+
+#include <torch/arg.h>
+
+#include "flexmap/model/vggt/aggregator_options.h"
+
+namespace flexmap::model {
+
+// DPT-style fusion (`depth_head` key layout). Its `features` is the model width C used downstream.
+struct FusionOptions {
+  TORCH_ARG(int64_t, features) = 256;                                  // C
+  TORCH_ARG(std::vector<int64_t>, out_channels) = {256, 512, 1024, 1024};  // one per geometry.out_layers
+  TORCH_ARG(int64_t, down_ratio) = 7;        // output H' = ph*14/down_ratio (7: stride 7 = 2*ph)
+  TORCH_ARG(std::string, init_from) = "";    // VGGT checkpoint whose depth_head.* initialises it
+  TORCH_ARG(std::string, init_prefix) = "depth_head.";
+
+ public:
+  template <class V> void visit(V& v) {
+    v("features", features());
+    v("out_channels", out_channels());
+    v("down_ratio", down_ratio());
+    v("init_from", init_from());
+    v("init_prefix", init_prefix());
+    v.check(features() >= 1, "features", "must be >= 1");
+    v.check(down_ratio() >= 1 && 14 % down_ratio() == 0, "down_ratio", "must divide the patch size 14");
+  }
+};
+
+// Spatial-temporal enhancer (ablation switch "A").
+struct EnhancerOptions {
+  TORCH_ARG(bool, enabled) = true;
+  TORCH_ARG(int64_t, num_layers) = 4;
+  TORCH_ARG(int64_t, num_heads) = 8;
+  TORCH_ARG(int64_t, window) = 5;          // token window side; 0 = full attention over the group
+  TORCH_ARG(int64_t, ffn_dims) = 1024;
+  TORCH_ARG(double, dropout) = 0.0;
+  TORCH_ARG(int64_t, max_time_offset) = 8;  // size of the time-offset embedding table
+
+ public:
+  template <class V> void visit(V& v) {
+    v("enabled", enabled());
+    v("num_layers", num_layers());
+    v("num_heads", num_heads());
+    v("window", window());
+    v("ffn_dims", ffn_dims());
+    v("dropout", dropout());
+    v("max_time_offset", max_time_offset());
+    v.check(num_layers() >= 0, "num_layers", "must be >= 0");
+    v.check(num_heads() >= 1, "num_heads", "must be >= 1");
+    v.check(window() >= 0, "window", "must be >= 0 (0 = full attention)");
+    v.check(dropout() >= 0 && dropout() < 1, "dropout", "must lie in [0, 1)");
+    v.check(max_time_offset() >= 1, "max_time_offset", "must be >= 1");
+  }
+};
+
+// Camera-aware deformable decoder (ablation switch "B").
+struct DecoderOptions {
+  TORCH_ARG(bool, camera_aware) = true;
+  TORCH_ARG(int64_t, num_layers) = 6;           // L
+  TORCH_ARG(int64_t, num_instances) = 50;       // N
+  TORCH_ARG(int64_t, num_points) = 20;          // P
+  TORCH_ARG(int64_t, num_classes) = 3;
+  TORCH_ARG(int64_t, num_heads) = 8;
+  TORCH_ARG(int64_t, num_sampling_points) = 4;  // K per head
+  TORCH_ARG(int64_t, ffn_dims) = 512;
+  TORCH_ARG(double, dropout) = 0.1;
+  TORCH_ARG(double, tau_min) = 0.5;
+  TORCH_ARG(double, tau_max) = 2.0;
+  TORCH_ARG(double, cls_prior) = 0.01;          // classification bias init: -log((1-p)/p)
+
+ public:
+  template <class V> void visit(V& v) {
+    v("camera_aware", camera_aware());
+    v("num_layers", num_layers());
+    v("num_instances", num_instances());
+    v("num_points", num_points());
+    v("num_classes", num_classes());
+    v("num_heads", num_heads());
+    v("num_sampling_points", num_sampling_points());
+    v("ffn_dims", ffn_dims());
+    v("dropout", dropout());
+    v("tau_min", tau_min());
+    v("tau_max", tau_max());
+    v("cls_prior", cls_prior());
+    v.check(num_layers() >= 1, "num_layers", "must be >= 1");
+    v.check(num_instances() >= 1, "num_instances", "must be >= 1");
+    v.check(num_points() >= 2, "num_points", "must be >= 2");
+    v.check(num_classes() >= 1, "num_classes", "must be >= 1");
+    v.check(num_heads() >= 1, "num_heads", "must be >= 1");
+    v.check(num_sampling_points() >= 1, "num_sampling_points", "must be >= 1");
+    v.check(dropout() >= 0 && dropout() < 1, "dropout", "must lie in [0, 1)");
+    v.check(tau_min() > 0 && tau_min() <= tau_max(), "tau_min", "must satisfy 0 < tau_min <= tau_max");
+    v.check(cls_prior() > 0 && cls_prior() < 1, "cls_prior", "must lie in (0, 1)");
+  }
+};
+
+struct ModelOptions {
+  TORCH_ARG(vggt::AggregatorOptions, geometry) = {};
+  TORCH_ARG(FusionOptions, fusion) = {};
+  TORCH_ARG(EnhancerOptions, enhancer) = {};
+  TORCH_ARG(DecoderOptions, decoder) = {};
+
+ public:
+  template <class V> void visit(V& v) {
+    v("geometry", geometry());
+    v("fusion", fusion());
+    v("enhancer", enhancer());
+    v("decoder", decoder());
+    v.check(fusion().out_channels().size() == geometry().out_layers().size(), "fusion.out_channels",
+            "needs one entry per geometry.out_layers entry");
+    v.check(decoder().num_heads() >= 1 && fusion().features() % decoder().num_heads() == 0, "decoder.num_heads",
+            "must divide fusion.features");
+    v.check(enhancer().num_heads() >= 1 && fusion().features() % enhancer().num_heads() == 0, "enhancer.num_heads",
+            "must divide fusion.features");
+  }
+};
+
+}  // namespace flexmap::model

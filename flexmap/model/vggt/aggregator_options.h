@@ -1,0 +1,83 @@
+#pragma once
+// Options of the geometry transformer (VGGT aggregator + its DINOv2 patch embed), YAML node
+// `model.geometry`. Defaults are the official VGGT-1B sizes (configs/_base_/geometry/vggt_1b.yaml).
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <torch/arg.h>
+
+namespace flexmap::model::vggt {
+
+// DINOv2 ViT with registers (`aggregator.patch_embed.*`). Its width is the aggregator's embed_dim.
+struct PatchEmbedOptions {
+  TORCH_ARG(int64_t, depth) = 24;       // ViT-L/14
+  TORCH_ARG(int64_t, num_heads) = 16;
+  TORCH_ARG(double, mlp_ratio) = 4.0;
+
+ public:
+  template <class V> void visit(V& v) {
+    v("depth", depth());
+    v("num_heads", num_heads());
+    v("mlp_ratio", mlp_ratio());
+    v.check(depth() >= 1, "depth", "must be >= 1");
+    v.check(num_heads() >= 1, "num_heads", "must be >= 1");
+    v.check(mlp_ratio() > 0, "mlp_ratio", "must be > 0");
+  }
+};
+
+struct AggregatorOptions {
+  TORCH_ARG(int64_t, img_size) = 518;          // pos-embed grid = img_size / patch_size per side
+  TORCH_ARG(int64_t, patch_size) = 14;
+  TORCH_ARG(int64_t, embed_dim) = 1024;        // C0
+  TORCH_ARG(int64_t, depth) = 24;              // aggregator steps (frame + global block each)
+  TORCH_ARG(int64_t, num_heads) = 16;
+  TORCH_ARG(double, mlp_ratio) = 4.0;
+  TORCH_ARG(int64_t, num_register_tokens) = 4;  // R, shared by the patch embed and the aggregator
+  TORCH_ARG(double, rope_freq) = 100.0;
+  TORCH_ARG(PatchEmbedOptions, patch_embed) = {};
+  // Aggregator steps whose [B,S,P,2C0] tokens are returned (paper: {4, 11, 17, 23}).
+  TORCH_ARG(std::vector<int64_t>, out_layers) = {4, 11, 17, 23};
+  TORCH_ARG(bool, frozen) = true;                     // no grad, eval mode, no-grad forward
+  TORCH_ARG(bool, activation_checkpointing) = false;  // only meaningful when not frozen
+  TORCH_ARG(std::string, checkpoint) = "";            // official model.pt or .safetensors; "" = random init
+  TORCH_ARG(std::string, checkpoint_prefix) = "aggregator.";
+  TORCH_ARG(bool, strict) = true;                     // strict key matching when loading
+  TORCH_ARG(std::string, dtype) = "float32";          // weights: float32 | float16 | bfloat16
+
+ public:
+  template <class V> void visit(V& v) {
+    v("img_size", img_size());
+    v("patch_size", patch_size());
+    v("embed_dim", embed_dim());
+    v("depth", depth());
+    v("num_heads", num_heads());
+    v("mlp_ratio", mlp_ratio());
+    v("num_register_tokens", num_register_tokens());
+    v("rope_freq", rope_freq());
+    v("patch_embed", patch_embed());
+    v("out_layers", out_layers());
+    v("frozen", frozen());
+    v("activation_checkpointing", activation_checkpointing());
+    v("checkpoint", checkpoint());
+    v("checkpoint_prefix", checkpoint_prefix());
+    v("strict", strict());
+    v("dtype", dtype());
+    // (every division is guarded: the writer evaluates these expressions too)
+    v.check(patch_size() >= 1 && img_size() % patch_size() == 0, "img_size", "must be a multiple of patch_size");
+    v.check(num_heads() >= 1 && embed_dim() % num_heads() == 0, "embed_dim", "must be divisible by num_heads");
+    v.check(num_heads() >= 1 && (embed_dim() / num_heads()) % 4 == 0, "num_heads",
+            "head_dim = embed_dim / num_heads must be a multiple of 4 for 2D RoPE");
+    v.check(patch_embed().num_heads() >= 1 && embed_dim() % patch_embed().num_heads() == 0,
+            "patch_embed.num_heads", "must divide embed_dim");
+    v.check(num_register_tokens() >= 0, "num_register_tokens", "must be >= 0");
+    v.check(dtype() == "float32" || dtype() == "float16" || dtype() == "bfloat16", "dtype",
+            "must be float32, float16 or bfloat16");
+    v.check(!out_layers().empty(), "out_layers", "must list at least one layer");
+    for (const auto layer : out_layers()) {
+      v.check(layer >= 0 && layer < depth(), "out_layers", "layer indices must lie in [0, depth)");
+    }
+  }
+};
+
+}  // namespace flexmap::model::vggt

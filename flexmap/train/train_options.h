@@ -1,0 +1,105 @@
+#pragma once
+// Options of training (YAML node `train`): schedule, optimiser, objective weights, batching
+// (DESIGN.md 1.5). Defaults are the paper's.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <torch/arg.h>
+
+namespace flexmap::train {
+
+struct OptimizerOptions {
+  TORCH_ARG(double, lr) = 2e-4;
+  TORCH_ARG(double, weight_decay) = 0.01;
+  TORCH_ARG(std::vector<double>, betas) = {0.9, 0.999};
+  TORCH_ARG(double, grad_clip) = 35.0;        // max global grad norm; 0 = off
+  TORCH_ARG(int64_t, warmup_iters) = 500;
+  TORCH_ARG(double, warmup_ratio) = 1.0 / 3.0;  // lr at step 0 = warmup_ratio * lr
+  TORCH_ARG(double, min_lr) = 1e-5;           // end of the cosine
+  TORCH_ARG(int64_t, reference_batch) = 0;    // frames per step the lr is stated for; 0 = no scaling
+
+ public:
+  template <class V> void visit(V& v) {
+    v("lr", lr());
+    v("weight_decay", weight_decay());
+    v("betas", betas());
+    v("grad_clip", grad_clip());
+    v("warmup_iters", warmup_iters());
+    v("warmup_ratio", warmup_ratio());
+    v("min_lr", min_lr());
+    v("reference_batch", reference_batch());
+    v.check(lr() > 0, "lr", "must be > 0");
+    v.check(weight_decay() >= 0, "weight_decay", "must be >= 0");
+    v.check(betas().size() == 2, "betas", "must be [beta1, beta2]");
+    v.check(grad_clip() >= 0, "grad_clip", "must be >= 0");
+    v.check(warmup_iters() >= 0, "warmup_iters", "must be >= 0");
+    v.check(min_lr() >= 0 && min_lr() <= lr(), "min_lr", "must lie in [0, lr]");
+    v.check(reference_batch() >= 0, "reference_batch", "must be >= 0");
+  }
+};
+
+struct LossOptions {
+  TORCH_ARG(double, cls_weight) = 3.0;
+  TORCH_ARG(double, pts_weight) = 4.0;
+  TORCH_ARG(double, dir_weight) = 0.05;
+  TORCH_ARG(double, focal_gamma) = 2.0;
+  TORCH_ARG(double, focal_alpha) = 0.25;
+  TORCH_ARG(double, match_cls_cost) = 2.0;   // Hungarian cost weights (MapTR)
+  TORCH_ARG(double, match_pts_cost) = 5.0;
+
+ public:
+  template <class V> void visit(V& v) {
+    v("cls_weight", cls_weight());
+    v("pts_weight", pts_weight());
+    v("dir_weight", dir_weight());
+    v("focal_gamma", focal_gamma());
+    v("focal_alpha", focal_alpha());
+    v("match_cls_cost", match_cls_cost());
+    v("match_pts_cost", match_pts_cost());
+    v.check(focal_alpha() >= 0 && focal_alpha() <= 1, "focal_alpha", "must lie in [0, 1]");
+  }
+};
+
+struct TrainOptions {
+  TORCH_ARG(int64_t, max_iters) = 1000;
+  TORCH_ARG(int64_t, frames_per_batch) = 48;   // frames per device per step (dynamic batching)
+  TORCH_ARG(std::vector<std::string>, camera_configs) = {"front", "back", "front_back", "all6"};
+  TORCH_ARG(std::vector<int64_t>, num_frames) = {1};  // choices of T per batch
+  TORCH_ARG(int64_t, log_interval) = 10;
+  TORCH_ARG(int64_t, checkpoint_interval) = 500;
+  TORCH_ARG(int64_t, eval_interval) = 0;       // 0 = only at the end
+  TORCH_ARG(int64_t, num_workers) = 2;         // data loader threads
+  TORCH_ARG(int64_t, max_non_finite) = 5;      // this many non-finite losses in a row abort
+  TORCH_ARG(bool, bf16) = false;               // bf16 autocast (CUDA only)
+  TORCH_ARG(OptimizerOptions, optimizer) = {};
+  TORCH_ARG(LossOptions, loss) = {};
+
+ public:
+  template <class V> void visit(V& v) {
+    v("max_iters", max_iters());
+    v("frames_per_batch", frames_per_batch());
+    v("camera_configs", camera_configs());
+    v("num_frames", num_frames());
+    v("log_interval", log_interval());
+    v("checkpoint_interval", checkpoint_interval());
+    v("eval_interval", eval_interval());
+    v("num_workers", num_workers());
+    v("max_non_finite", max_non_finite());
+    v("bf16", bf16());
+    v("optimizer", optimizer());
+    v("loss", loss());
+    v.check(max_iters() >= 1, "max_iters", "must be >= 1");
+    v.check(frames_per_batch() >= 1, "frames_per_batch", "must be >= 1");
+    v.check(!camera_configs().empty(), "camera_configs", "must name at least one camera configuration");
+    v.check(!num_frames().empty(), "num_frames", "must list at least one T");
+    for (const auto t : num_frames()) v.check(t >= 1, "num_frames", "every T must be >= 1");
+    v.check(log_interval() >= 1, "log_interval", "must be >= 1");
+    v.check(checkpoint_interval() >= 0, "checkpoint_interval", "must be >= 0");
+    v.check(eval_interval() >= 0, "eval_interval", "must be >= 0");
+    v.check(num_workers() >= 0, "num_workers", "must be >= 0");
+    v.check(max_non_finite() >= 1, "max_non_finite", "must be >= 1");
+  }
+};
+
+}  // namespace flexmap::train

@@ -1,0 +1,29 @@
+# One Catch2 binary per area (tests/<area>/*.cpp, one test file per library file). Every test case
+# is registered with CTest; cases tagged [slow] are left out of the default run and registered as
+# one `<binary>_slow` entry with the label "slow" (ctest -L slow runs them).
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+add_library(flexmap_test_main OBJECT main.cpp)
+target_link_libraries(flexmap_test_main PUBLIC Catch2::Catch2)
+
+# flexmap_test(<area> <sources...>)
+function(flexmap_test area)
+  set(target test_${area})
+  flexmap_executable(${target} ${ARGN} $<TARGET_OBJECTS:flexmap_test_main>)
+  target_link_libraries(${target} PRIVATE Catch2::Catch2)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(${target} PRIVATE FLEXMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  catch_discover_tests(${target}
+    TEST_SPEC "~[slow]"
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    DISCOVERY_MODE PRE_TEST)
+  add_test(NAME ${target}_slow COMMAND ${target} "[slow]" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(${target}_slow PROPERTIES LABELS slow SKIP_RETURN_CODE 4)
+endfunction()
+
+foreach(area core geometry data model train eval export apps)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
+    add_subdirectory(${area})
+  endif()
+endforeach()

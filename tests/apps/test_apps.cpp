@@ -1,0 +1,105 @@
+// The apps as a user runs them: exit codes, the one-line error, the resolved config in the work dir.
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "support/fixtures.h"
+
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string output;  // stdout + stderr
+};
+
+Result run(const std::string& app, const std::string& args) {
+  const std::string cmd = std::string(FLEXMAP_APP_DIR) + "/" + app + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  char buf[4096];
+  while (size_t n = std::fread(buf, 1, sizeof buf, pipe)) r.output.append(buf, n);
+  const int status = ::pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string last_line(const std::string& text) {
+  std::string t = text;
+  while (!t.empty() && t.back() == '\n') t.pop_back();
+  const auto nl = t.rfind('\n');
+  return nl == std::string::npos ? t : t.substr(nl + 1);
+}
+
+}  // namespace
+
+TEST_CASE("an unknown override exits 2 and names the key", "[apps]") {
+  const std::string wd = flexmap::testing::temp_dir("app_bogus");
+  for (const char* app : {"flexmap_train", "flexmap_eval", "flexmap_export"}) {
+    const auto r = run(app, "--config configs/smoke.yaml --set bogus.key=1 --work-dir " + wd);
+    INFO(app << ": " << r.output);
+    CHECK(r.code == 2);
+    CHECK(last_line(r.output) == std::string(app) + ": error: --set bogus.key=1: bogus: unknown key");
+  }
+}
+
+TEST_CASE("config and usage errors exit 2 with one line", "[apps]") {
+  const std::string wd = flexmap::testing::temp_dir("app_usage");
+  auto r = run("flexmap_train", "--config configs/nope.yaml");
+  CHECK(r.code == 2);
+  CHECK(r.output == "flexmap_train: error: configs/nope.yaml: cannot open config file\n");
+  r = run("flexmap_train", "--set a=1");
+  CHECK(r.code == 2);
+  CHECK(r.output == "flexmap_train: error: missing --config FILE (see flexmap_train --help)\n");
+  r = run("flexmap_eval", "--config configs/smoke.yaml --frobnicate");
+  CHECK(r.code == 2);
+  r = run("flexmap_train", "--config configs/smoke.yaml --set model.decoder.num_layers=two --work-dir " + wd);
+  CHECK(r.code == 2);
+  CHECK_THAT(r.output, Catch::Contains("model.decoder.num_layers: expected an integer, got 'two'"));
+}
+
+TEST_CASE("--help prints the options and exits 0", "[apps]") {
+  for (const char* app : {"flexmap_env", "flexmap_train", "flexmap_eval", "flexmap_export"}) {
+    const auto r = run(app, "--help");
+    INFO(app);
+    CHECK(r.code == 0);
+    CHECK_THAT(r.output, Catch::StartsWith(std::string("usage: ") + app));
+  }
+  CHECK_THAT(run("flexmap_train", "--help").output, Catch::Contains("--resume"));
+}
+
+TEST_CASE("--check-config validates and writes the resolved config and log", "[apps]") {
+  const std::string wd = flexmap::testing::temp_dir("app_check");
+  const auto r = run("flexmap_train", "--config configs/smoke.yaml --set train.max_iters=7 --check-config --work-dir " + wd);
+  INFO(r.output);
+  CHECK(r.code == 0);
+  std::ifstream in(wd + "/config.yaml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  CHECK_THAT(ss.str(), Catch::Contains("max_iters: 7"));
+  CHECK(std::filesystem::exists(wd + "/log.txt"));
+}
+
+TEST_CASE("capabilities that have not landed say so and exit 1", "[apps]") {
+  const std::string wd = flexmap::testing::temp_dir("app_na");
+  for (const char* app : {"flexmap_train", "flexmap_eval", "flexmap_export"}) {
+    const auto r = run(app, "--config configs/smoke.yaml --work-dir " + wd);
+    INFO(app << ": " << r.output);
+    CHECK(r.code == 1);
+    CHECK_THAT(last_line(r.output), Catch::Contains("is not available yet"));
+  }
+}
+
+TEST_CASE("flexmap_env reports the BLAS and allocator", "[apps]") {
+  const auto r = run("flexmap_env", "");
+  INFO(r.output);
+  CHECK(r.code == 0);
+  CHECK_THAT(r.output, Catch::Contains("BLAS:") && Catch::Contains("OpenBLAS"));
+  CHECK_THAT(r.output, Catch::Contains("allocator:         tcmalloc"));
+  CHECK_THAT(r.output, !Catch::Contains("WARNING"));
+}

@@ -1,0 +1,11 @@
+flexmap_test(core
+  test_error.cpp
+  test_config_tree.cpp
+  test_config_reader.cpp
+  test_experiment_config.cpp
+  test_shipped_configs.cpp
+  test_progress.cpp
+  test_atomic_file.cpp
+  test_command_line.cpp
+  test_env_info.cpp
+)

@@ -1,0 +1,61 @@
+#include <catch2/catch.hpp>
+
+#include "flexmap/core/command_line.h"
+#include "flexmap/core/error.h"
+
+using flexmap::AppSpec;
+using flexmap::CommandLine;
+
+namespace {
+const AppSpec kSpec{"flexmap_eval", "Evaluate.", true,
+                    {{"checkpoint", "FILE", "checkpoint", false}, {"vis", "N", "pictures", false},
+                     {"strict", "", "a flag", false}}};
+}
+
+TEST_CASE("the shared options and app options parse", "[core][cli]") {
+  const auto cli = CommandLine::parse(kSpec, {"--config", "configs/smoke.yaml", "--set", "a.b=1", "--set=c.d=[1,2]",
+                                              "--work-dir=/tmp/w", "--checkpoint", "x.pt", "--strict"});
+  CHECK(cli.config_file() == "configs/smoke.yaml");
+  CHECK(cli.overrides() == std::vector<std::string>{"a.b=1", "c.d=[1,2]"});
+  CHECK(cli.work_dir() == std::optional<std::string>("/tmp/w"));
+  CHECK(cli.value("checkpoint") == std::optional<std::string>("x.pt"));
+  CHECK_FALSE(cli.value("vis"));
+  CHECK(cli.flag("strict"));
+  CHECK_FALSE(cli.check_config_only());
+}
+
+TEST_CASE("--help needs no config and lists every option", "[core][cli]") {
+  const auto cli = CommandLine::parse(kSpec, {"--help"});
+  CHECK(cli.help_requested());
+  const auto text = CommandLine::help_text(kSpec);
+  for (const char* opt : {"--config FILE", "--set KEY=VALUE", "--work-dir DIR", "--check-config", "--checkpoint FILE",
+                          "--vis N", "--help"}) {
+    CHECK_THAT(text, Catch::Contains(opt));
+  }
+}
+
+TEST_CASE("bad command lines are usage errors", "[core][cli]") {
+  auto fails_with = [](const std::vector<std::string>& args, const std::string& message) {
+    try {
+      CommandLine::parse(kSpec, args);
+      FAIL("no error for " << args.size() << " args");
+    } catch (const flexmap::Error& e) {
+      CHECK(e.kind() == flexmap::ErrorKind::kUsage);
+      CHECK(e.exit_code() == 2);
+      CHECK(std::string(e.what()) == message);
+    }
+  };
+  fails_with({}, "missing --config FILE (see flexmap_eval --help)");
+  fails_with({"--config"}, "option --config needs a value FILE");
+  fails_with({"--config", "a.yaml", "--bogus"}, "unknown option --bogus (see flexmap_eval --help)");
+  fails_with({"--config", "a.yaml", "stray"}, "unexpected argument 'stray' (see flexmap_eval --help)");
+  fails_with({"--config", "a.yaml", "--config", "b.yaml"}, "option --config given twice");
+  fails_with({"--config", "a.yaml", "--strict=1"}, "option --strict takes no value");
+  fails_with({"--config="}, "option --config needs a non-empty value");
+}
+
+TEST_CASE("apps without a config take no --config", "[core][cli]") {
+  const AppSpec env{"flexmap_env", "Env.", false, {{"bench", "", "measure", false}}};
+  CHECK(CommandLine::parse(env, {"--bench"}).flag("bench"));
+  CHECK_THROWS_WITH(CommandLine::parse(env, {"--config", "x"}), "unknown option --config (see flexmap_env --help)");
+}

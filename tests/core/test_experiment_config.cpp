@@ -1,0 +1,62 @@
+#include <catch2/catch.hpp>
+
+#include "flexmap/core/config_reader.h"
+#include "flexmap/core/experiment_config.h"
+#include <fstream>
+
+#include "support/fixtures.h"
+
+using flexmap::load_experiment_config;
+
+TEST_CASE("the smoke config resolves through its base chain", "[core][config]") {
+  const auto cfg = load_experiment_config("configs/smoke.yaml");
+  const auto& o = cfg.options;
+  CHECK(o.run().name() == "smoke");
+  CHECK(o.model().geometry().embed_dim() == 64);            // vggt_tiny over vggt_1b
+  CHECK(o.model().geometry().patch_size() == 14);           // from vggt_1b
+  CHECK(o.model().fusion().features() == 64);               // flexmap_tiny over flexmap_paper
+  CHECK(o.model().decoder().num_points() == 20);            // flexmap_paper
+  CHECK(o.train().max_iters() == 2000);                     // smoke over train/paper
+  CHECK(o.train().optimizer().weight_decay() == Approx(0.01).margin(0));
+  CHECK(o.data().camera_configs().at("all6").size() == 6);
+  CHECK(cfg.tree.source_of("train.max_iters") == "configs/smoke.yaml");
+  CHECK(cfg.tree.source_of("model.geometry.embed_dim") == "configs/_base_/geometry/vggt_tiny.yaml");
+}
+
+TEST_CASE("overrides reach nested sections of the experiment", "[core][config]") {
+  const auto cfg = load_experiment_config("configs/smoke.yaml", {"model.decoder.num_layers=2", "train.bf16=true",
+                                                                 "model.geometry.out_layers=[1,3]"});
+  CHECK(cfg.options.model().decoder().num_layers() == 2);
+  CHECK(cfg.options.train().bf16());
+  CHECK(cfg.options.model().geometry().out_layers() == std::vector<int64_t>{1, 3});
+  // out_layers and fusion.out_channels must stay in step.
+  CHECK(cfg.options.model().fusion().out_channels().size() == 4);
+}
+
+TEST_CASE("cross-section checks name the offending key", "[core][config]") {
+  CHECK_THROWS_WITH(load_experiment_config("configs/smoke.yaml", {"model.geometry.out_layers=[1,3]"}),
+                    Catch::Contains("model.fusion.out_channels: needs one entry per geometry.out_layers entry"));
+  CHECK_THROWS_WITH(load_experiment_config("configs/smoke.yaml", {"train.camera_configs=[front,nope]"}),
+                    "--set train.camera_configs=[front,nope]: train.camera_configs: 'nope' is not defined under "
+                    "data.camera_configs");
+  CHECK_THROWS_WITH(load_experiment_config("configs/smoke.yaml", {"model.decoder.num_layer=2"}),
+                    "--set model.decoder.num_layer=2: model.decoder.num_layer: unknown key (did you mean num_layers?)");
+}
+
+TEST_CASE("the resolved config loads back to the same options", "[core][config]") {
+  const auto cfg = load_experiment_config("configs/smoke.yaml", {"train.optimizer.lr=3e-4"});
+  const std::string dir = flexmap::testing::temp_dir("resolved");
+  const std::string path = dir + "/config.yaml";
+  std::ofstream(path) << flexmap::resolved_config_yaml(cfg.options);
+  const auto back = load_experiment_config(path);
+  CHECK(flexmap::resolved_config_yaml(back.options) == flexmap::resolved_config_yaml(cfg.options));
+  CHECK(back.options.train().optimizer().lr() == Approx(3e-4).epsilon(1e-12));
+}
+
+TEST_CASE("work dir: --work-dir, then run.work_dir, then work_dirs/<name>", "[core][config]") {
+  auto cfg = load_experiment_config("configs/smoke.yaml");
+  CHECK(flexmap::resolve_work_dir(cfg.options, std::nullopt) == "work_dirs/smoke");
+  CHECK(flexmap::resolve_work_dir(cfg.options, std::string("/tmp/x")) == "/tmp/x");
+  cfg = load_experiment_config("configs/smoke.yaml", {"run.work_dir=/data/run1"});
+  CHECK(flexmap::resolve_work_dir(cfg.options, std::nullopt) == "/data/run1");
+}
