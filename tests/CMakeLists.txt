@@ -1,6 +1,7 @@
 # One Catch2 binary per area (tests/<area>/*.cpp, one test file per library file). Every test case
 # is registered with CTest; cases tagged [slow] are left out of the default run and registered as
-# one `<binary>_slow` entry with the label "slow" (ctest -L slow runs them).
+# one `<binary>_slow` entry with the label "slow" (ctest -L slow runs them). --warn NoTests makes
+# a test name that matches nothing fail instead of passing silently.
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
@@ -16,10 +17,12 @@ function(flexmap_test area)
   target_compile_definitions(${target} PRIVATE FLEXMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   catch_discover_tests(${target}
     TEST_SPEC "~[slow]"
+    EXTRA_ARGS --warn NoTests
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
     DISCOVERY_MODE PRE_TEST)
-  add_test(NAME ${target}_slow COMMAND ${target} "[slow]" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(${target}_slow PROPERTIES LABELS slow SKIP_RETURN_CODE 4)
+  # A binary without [slow] cases reports its slow entry as skipped, not passed.
+  add_test(NAME ${target}_slow COMMAND ${target} "[slow]" --warn NoTests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(${target}_slow PROPERTIES LABELS slow SKIP_REGULAR_EXPRESSION "No test cases matched")
 endfunction()
 
 foreach(area core geometry data model train eval export apps)

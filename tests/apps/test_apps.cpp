@@ -63,7 +63,7 @@ TEST_CASE("config and usage errors exit 2 with one line", "[apps]") {
   CHECK_THAT(r.output, Catch::Contains("model.decoder.num_layers: expected an integer, got 'two'"));
 }
 
-TEST_CASE("--help prints the options and exits 0", "[apps]") {
+TEST_CASE("help prints the options and exits 0", "[apps]") {
   for (const char* app : {"flexmap_env", "flexmap_train", "flexmap_eval", "flexmap_export"}) {
     const auto r = run(app, "--help");
     INFO(app);
@@ -73,7 +73,7 @@ TEST_CASE("--help prints the options and exits 0", "[apps]") {
   CHECK_THAT(run("flexmap_train", "--help").output, Catch::Contains("--resume"));
 }
 
-TEST_CASE("--check-config validates and writes the resolved config and log", "[apps]") {
+TEST_CASE("check-config validates and writes the resolved config and log", "[apps]") {
   const std::string wd = flexmap::testing::temp_dir("app_check");
   const auto r = run("flexmap_train", "--config configs/smoke.yaml --set train.max_iters=7 --check-config --work-dir " + wd);
   INFO(r.output);

@@ -24,7 +24,7 @@ TEST_CASE("the shared options and app options parse", "[core][cli]") {
   CHECK_FALSE(cli.check_config_only());
 }
 
-TEST_CASE("--help needs no config and lists every option", "[core][cli]") {
+TEST_CASE("help needs no config and lists every option", "[core][cli]") {
   const auto cli = CommandLine::parse(kSpec, {"--help"});
   CHECK(cli.help_requested());
   const auto text = CommandLine::help_text(kSpec);

@@ -25,17 +25,19 @@ TEST_CASE("the smoke config resolves through its base chain", "[core][config]") 
 
 TEST_CASE("overrides reach nested sections of the experiment", "[core][config]") {
   const auto cfg = load_experiment_config("configs/smoke.yaml", {"model.decoder.num_layers=2", "train.bf16=true",
-                                                                 "model.geometry.out_layers=[1,3]"});
+                                                                 "model.geometry.out_layers=[1,3]",
+                                                                 "model.fusion.out_channels=[32,64]"});
   CHECK(cfg.options.model().decoder().num_layers() == 2);
   CHECK(cfg.options.train().bf16());
   CHECK(cfg.options.model().geometry().out_layers() == std::vector<int64_t>{1, 3});
-  // out_layers and fusion.out_channels must stay in step.
-  CHECK(cfg.options.model().fusion().out_channels().size() == 4);
+  CHECK(cfg.options.model().fusion().out_channels() == std::vector<int64_t>{32, 64});
 }
 
 TEST_CASE("cross-section checks name the offending key", "[core][config]") {
+  // out_layers and fusion.out_channels must stay in step.
   CHECK_THROWS_WITH(load_experiment_config("configs/smoke.yaml", {"model.geometry.out_layers=[1,3]"}),
-                    Catch::Contains("model.fusion.out_channels: needs one entry per geometry.out_layers entry"));
+                    "configs/_base_/model/flexmap_tiny.yaml: model.fusion.out_channels: needs one entry per "
+                    "geometry.out_layers entry");
   CHECK_THROWS_WITH(load_experiment_config("configs/smoke.yaml", {"train.camera_configs=[front,nope]"}),
                     "--set train.camera_configs=[front,nope]: train.camera_configs: 'nope' is not defined under "
                     "data.camera_configs");
@@ -53,7 +55,7 @@ TEST_CASE("the resolved config loads back to the same options", "[core][config]"
   CHECK(back.options.train().optimizer().lr() == Approx(3e-4).epsilon(1e-12));
 }
 
-TEST_CASE("work dir: --work-dir, then run.work_dir, then work_dirs/<name>", "[core][config]") {
+TEST_CASE("work dir comes from the command line then run.work_dir then the run name", "[core][config]") {
   auto cfg = load_experiment_config("configs/smoke.yaml");
   CHECK(flexmap::resolve_work_dir(cfg.options, std::nullopt) == "work_dirs/smoke");
   CHECK(flexmap::resolve_work_dir(cfg.options, std::string("/tmp/x")) == "/tmp/x");

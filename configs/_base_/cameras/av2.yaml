@@ -1,4 +1,5 @@
-# Named camera configurations of the Argoverse 2 ring (DESIGN.md section 3).
+# Named camera configurations of the Argoverse 2 ring (DESIGN.md section 3). They replace the
+# nuScenes set, so the lists that name configurations switch to AV2 names here as well.
 data:
   camera_configs:
     _delete_: true
@@ -6,3 +7,9 @@ data:
     rear: [ring_rear_left, ring_rear_right]
     full: [ring_front_center, ring_front_left, ring_front_right, ring_rear_left, ring_rear_right,
            ring_side_left, ring_side_right]
+train:
+  camera_configs: [front, rear, full]
+eval:
+  camera_configs: [front, rear, full]
+export:
+  camera_config: full

@@ -4,9 +4,3 @@ data:
   dataset: av2
   root: data/av2
   image_size: [294, 518]
-train:
-  camera_configs: [front, rear, full]
-eval:
-  camera_configs: [front, rear, full]
-export:
-  camera_config: full
