@@ -6,6 +6,8 @@
 
 #include <torch/arg.h>
 
+#include "flexmap/core/config_fields.h"
+
 #include "flexmap/data/data_options.h"
 #include "flexmap/eval/eval_options.h"
 #include "flexmap/export/export_options.h"
@@ -25,11 +27,7 @@ struct RunOptions {
  public:
   template <class V> void visit(V& v) {
     v.required("name", name());
-    v("seed", seed());
-    v("work_dir", work_dir());
-    v("num_threads", num_threads());
-    v("device", device());
-    v("log_level", log_level());
+    FLEXMAP_FIELDS(v, seed, work_dir, num_threads, device, log_level)
     v.check(!name().empty(), "name", "must not be empty");
     v.check(num_threads() >= 0, "num_threads", "must be >= 0");
     v.check(device() == "cpu" || device().rfind("cuda", 0) == 0, "device", "must be cpu, cuda or cuda:N");
@@ -50,10 +48,7 @@ struct ExperimentOptions {
  public:
   template <class V> void visit(V& v) {
     v.required("run", run());
-    v("model", model());
-    v("data", data());
-    v("train", train());
-    v("eval", eval());
+    FLEXMAP_FIELDS(v, model, data, train, eval)
     v("export", export_options());
     for (const auto& name : train().camera_configs()) {
       v.check(data().camera_configs().count(name) > 0, "train.camera_configs",

@@ -8,6 +8,8 @@
 
 #include <torch/arg.h>
 
+#include "flexmap/core/config_fields.h"
+
 namespace flexmap::data {
 
 // Ground-truth pipeline settings shared by every dataset, the synthetic world and the evaluator.
@@ -20,11 +22,7 @@ struct GtOptions {
 
  public:
   template <class V> void visit(V& v) {
-    v("bev_range", bev_range());
-    v("patch_size", patch_size());
-    v("num_points", num_points());
-    v("eval_num_points", eval_num_points());
-    v("min_piece_length", min_piece_length());
+    FLEXMAP_FIELDS(v, bev_range, patch_size, num_points, eval_num_points, min_piece_length)
     v.check(bev_range().size() == 4, "bev_range", "must be [x_min, y_min, x_max, y_max]");
     v.check(bev_range().size() == 4 && bev_range()[0] < bev_range()[2] && bev_range()[1] < bev_range()[3],
             "bev_range", "needs x_min < x_max and y_min < y_max");
@@ -61,12 +59,7 @@ struct DataOptions {
 
  public:
   template <class V> void visit(V& v) {
-    v("dataset", dataset());
-    v("root", root());
-    v("version", version());
-    v("image_size", image_size());
-    v("gt", gt());
-    v("camera_configs", camera_configs());
+    FLEXMAP_FIELDS(v, dataset, root, version, image_size, gt, camera_configs)
     v.check(dataset() == "synthetic" || dataset() == "nuscenes" || dataset() == "av2", "dataset",
             "must be one of synthetic, nuscenes, av2 (got '" + dataset() + "')");
     v.check(image_size().size() == 2, "image_size", "must be [H, W]");

@@ -6,6 +6,8 @@
 
 #include <torch/arg.h>
 
+#include "flexmap/core/config_fields.h"
+
 namespace flexmap::eval {
 
 struct EvalOptions {
@@ -21,15 +23,8 @@ struct EvalOptions {
 
  public:
   template <class V> void visit(V& v) {
-    v("classes", classes());
-    v("thresholds", thresholds());
-    v("num_points", num_points());
-    v("top_k", top_k());
-    v("camera_configs", camera_configs());
-    v("canvas", canvas());
-    v("line_width", line_width());
-    v("num_threads", num_threads());
-    v("vis", vis());
+    FLEXMAP_FIELDS(v, classes, thresholds, num_points, top_k, camera_configs, canvas, line_width,
+                   num_threads, vis)
     v.check(!classes().empty(), "classes", "must name at least one class");
     v.check(!thresholds().empty(), "thresholds", "must list at least one threshold");
     for (const double t : thresholds()) v.check(t > 0, "thresholds", "every threshold must be > 0");

@@ -5,6 +5,8 @@
 
 #include <torch/arg.h>
 
+#include "flexmap/core/config_fields.h"
+
 namespace flexmap::export_ {
 
 struct ExportOptions {
@@ -14,9 +16,7 @@ struct ExportOptions {
 
  public:
   template <class V> void visit(V& v) {
-    v("output", output());
-    v("camera_config", camera_config());
-    v("num_frames", num_frames());
+    FLEXMAP_FIELDS(v, output, camera_config, num_frames)
     v.check(!output().empty(), "output", "must not be empty");
     v.check(num_frames() >= 1, "num_frames", "must be >= 1");
   }

@@ -7,6 +7,8 @@
 
 #include <torch/arg.h>
 
+#include "flexmap/core/config_fields.h"
+
 #include "flexmap/model/vggt/aggregator_options.h"
 
 namespace flexmap::model {
@@ -21,11 +23,7 @@ struct FusionOptions {
 
  public:
   template <class V> void visit(V& v) {
-    v("features", features());
-    v("out_channels", out_channels());
-    v("down_ratio", down_ratio());
-    v("init_from", init_from());
-    v("init_prefix", init_prefix());
+    FLEXMAP_FIELDS(v, features, out_channels, down_ratio, init_from, init_prefix)
     v.check(features() >= 1, "features", "must be >= 1");
     v.check(down_ratio() >= 1 && 14 % down_ratio() == 0, "down_ratio", "must divide the patch size 14");
   }
@@ -43,13 +41,7 @@ struct EnhancerOptions {
 
  public:
   template <class V> void visit(V& v) {
-    v("enabled", enabled());
-    v("num_layers", num_layers());
-    v("num_heads", num_heads());
-    v("window", window());
-    v("ffn_dims", ffn_dims());
-    v("dropout", dropout());
-    v("max_time_offset", max_time_offset());
+    FLEXMAP_FIELDS(v, enabled, num_layers, num_heads, window, ffn_dims, dropout, max_time_offset)
     v.check(num_layers() >= 0, "num_layers", "must be >= 0");
     v.check(num_heads() >= 1, "num_heads", "must be >= 1");
     v.check(window() >= 0, "window", "must be >= 0 (0 = full attention)");
@@ -75,18 +67,8 @@ struct DecoderOptions {
 
  public:
   template <class V> void visit(V& v) {
-    v("camera_aware", camera_aware());
-    v("num_layers", num_layers());
-    v("num_instances", num_instances());
-    v("num_points", num_points());
-    v("num_classes", num_classes());
-    v("num_heads", num_heads());
-    v("num_sampling_points", num_sampling_points());
-    v("ffn_dims", ffn_dims());
-    v("dropout", dropout());
-    v("tau_min", tau_min());
-    v("tau_max", tau_max());
-    v("cls_prior", cls_prior());
+    FLEXMAP_FIELDS(v, camera_aware, num_layers, num_instances, num_points, num_classes, num_heads,
+                   num_sampling_points, ffn_dims, dropout, tau_min, tau_max, cls_prior)
     v.check(num_layers() >= 1, "num_layers", "must be >= 1");
     v.check(num_instances() >= 1, "num_instances", "must be >= 1");
     v.check(num_points() >= 2, "num_points", "must be >= 2");
@@ -107,10 +89,7 @@ struct ModelOptions {
 
  public:
   template <class V> void visit(V& v) {
-    v("geometry", geometry());
-    v("fusion", fusion());
-    v("enhancer", enhancer());
-    v("decoder", decoder());
+    FLEXMAP_FIELDS(v, geometry, fusion, enhancer, decoder)
     v.check(fusion().out_channels().size() == geometry().out_layers().size(), "fusion.out_channels",
             "needs one entry per geometry.out_layers entry");
     v.check(decoder().num_heads() >= 1 && fusion().features() % decoder().num_heads() == 0, "decoder.num_heads",

@@ -7,6 +7,8 @@
 
 #include <torch/arg.h>
 
+#include "flexmap/core/config_fields.h"
+
 namespace flexmap::train {
 
 struct OptimizerOptions {
@@ -21,14 +23,7 @@ struct OptimizerOptions {
 
  public:
   template <class V> void visit(V& v) {
-    v("lr", lr());
-    v("weight_decay", weight_decay());
-    v("betas", betas());
-    v("grad_clip", grad_clip());
-    v("warmup_iters", warmup_iters());
-    v("warmup_ratio", warmup_ratio());
-    v("min_lr", min_lr());
-    v("reference_batch", reference_batch());
+    FLEXMAP_FIELDS(v, lr, weight_decay, betas, grad_clip, warmup_iters, warmup_ratio, min_lr, reference_batch)
     v.check(lr() > 0, "lr", "must be > 0");
     v.check(weight_decay() >= 0, "weight_decay", "must be >= 0");
     v.check(betas().size() == 2, "betas", "must be [beta1, beta2]");
@@ -50,13 +45,8 @@ struct LossOptions {
 
  public:
   template <class V> void visit(V& v) {
-    v("cls_weight", cls_weight());
-    v("pts_weight", pts_weight());
-    v("dir_weight", dir_weight());
-    v("focal_gamma", focal_gamma());
-    v("focal_alpha", focal_alpha());
-    v("match_cls_cost", match_cls_cost());
-    v("match_pts_cost", match_pts_cost());
+    FLEXMAP_FIELDS(v, cls_weight, pts_weight, dir_weight, focal_gamma, focal_alpha, match_cls_cost,
+                   match_pts_cost)
     v.check(focal_alpha() >= 0 && focal_alpha() <= 1, "focal_alpha", "must lie in [0, 1]");
   }
 };
@@ -77,18 +67,8 @@ struct TrainOptions {
 
  public:
   template <class V> void visit(V& v) {
-    v("max_iters", max_iters());
-    v("frames_per_batch", frames_per_batch());
-    v("camera_configs", camera_configs());
-    v("num_frames", num_frames());
-    v("log_interval", log_interval());
-    v("checkpoint_interval", checkpoint_interval());
-    v("eval_interval", eval_interval());
-    v("num_workers", num_workers());
-    v("max_non_finite", max_non_finite());
-    v("bf16", bf16());
-    v("optimizer", optimizer());
-    v("loss", loss());
+    FLEXMAP_FIELDS(v, max_iters, frames_per_batch, camera_configs, num_frames, log_interval,
+                   checkpoint_interval, eval_interval, num_workers, max_non_finite, bf16, optimizer, loss)
     v.check(max_iters() >= 1, "max_iters", "must be >= 1");
     v.check(frames_per_batch() >= 1, "frames_per_batch", "must be >= 1");
     v.check(!camera_configs().empty(), "camera_configs", "must name at least one camera configuration");

@@ -7,6 +7,8 @@
 
 #include <torch/arg.h>
 
+#include "flexmap/core/config_fields.h"
+
 namespace flexmap::model::vggt {
 
 // DINOv2 ViT with registers (`aggregator.patch_embed.*`). Its width is the aggregator's embed_dim.
@@ -17,9 +19,7 @@ struct PatchEmbedOptions {
 
  public:
   template <class V> void visit(V& v) {
-    v("depth", depth());
-    v("num_heads", num_heads());
-    v("mlp_ratio", mlp_ratio());
+    FLEXMAP_FIELDS(v, depth, num_heads, mlp_ratio)
     v.check(depth() >= 1, "depth", "must be >= 1");
     v.check(num_heads() >= 1, "num_heads", "must be >= 1");
     v.check(mlp_ratio() > 0, "mlp_ratio", "must be > 0");
@@ -47,22 +47,9 @@ struct AggregatorOptions {
 
  public:
   template <class V> void visit(V& v) {
-    v("img_size", img_size());
-    v("patch_size", patch_size());
-    v("embed_dim", embed_dim());
-    v("depth", depth());
-    v("num_heads", num_heads());
-    v("mlp_ratio", mlp_ratio());
-    v("num_register_tokens", num_register_tokens());
-    v("rope_freq", rope_freq());
-    v("patch_embed", patch_embed());
-    v("out_layers", out_layers());
-    v("frozen", frozen());
-    v("activation_checkpointing", activation_checkpointing());
-    v("checkpoint", checkpoint());
-    v("checkpoint_prefix", checkpoint_prefix());
-    v("strict", strict());
-    v("dtype", dtype());
+    FLEXMAP_FIELDS(v, img_size, patch_size, embed_dim, depth, num_heads, mlp_ratio, num_register_tokens,
+                   rope_freq, patch_embed, out_layers, frozen, activation_checkpointing, checkpoint,
+                   checkpoint_prefix, strict, dtype)
     // (every division is guarded: the writer evaluates these expressions too)
     v.check(patch_size() >= 1 && img_size() % patch_size() == 0, "img_size", "must be a multiple of patch_size");
     v.check(num_heads() >= 1 && embed_dim() % num_heads() == 0, "embed_dim", "must be divisible by num_heads");
