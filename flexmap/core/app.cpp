@@ -77,8 +77,10 @@ int run_app(const AppSpec& spec, int argc, char** argv, const std::function<int(
   }
 }
 
-void not_available_yet(const std::string& what, const std::string& issue) {
-  throw runtime_error("", what + " is not available yet (" + issue + "); the config was validated, nothing was run");
+int run_unavailable_app(const AppSpec& spec, int argc, char** argv, const std::string& issue) {
+  return run_app(spec, argc, argv, [&](AppContext&) -> int {
+    throw runtime_error("", spec.name + " is not available yet (" + issue + "); the config was validated, nothing was run");
+  });
 }
 
 }  // namespace flexmap

@@ -36,15 +36,23 @@ std::string last_line(const std::string& text) {
   return nl == std::string::npos ? t : t.substr(nl + 1);
 }
 
+// Runs every config-driven app on the smoke config with `extra` arguments, in a fresh work dir.
+std::vector<std::pair<std::string, Result>> run_config_apps(const std::string& extra, const std::string& tag) {
+  const std::string wd = flexmap::testing::temp_dir(tag);
+  std::vector<std::pair<std::string, Result>> results;
+  for (const char* app : {"flexmap_train", "flexmap_eval", "flexmap_export"}) {
+    results.emplace_back(app, run(app, "--config configs/smoke.yaml " + extra + " --work-dir " + wd));
+  }
+  return results;
+}
+
 }  // namespace
 
 TEST_CASE("an unknown override exits 2 and names the key", "[apps]") {
-  const std::string wd = flexmap::testing::temp_dir("app_bogus");
-  for (const char* app : {"flexmap_train", "flexmap_eval", "flexmap_export"}) {
-    const auto r = run(app, "--config configs/smoke.yaml --set bogus.key=1 --work-dir " + wd);
+  for (const auto& [app, r] : run_config_apps("--set bogus.key=1", "app_bogus")) {
     INFO(app << ": " << r.output);
     CHECK(r.code == 2);
-    CHECK(last_line(r.output) == std::string(app) + ": error: --set bogus.key=1: bogus: unknown key");
+    CHECK(last_line(r.output) == app + ": error: --set bogus.key=1: bogus: unknown key");
   }
 }
 
@@ -86,9 +94,7 @@ TEST_CASE("check-config validates and writes the resolved config and log", "[app
 }
 
 TEST_CASE("capabilities that have not landed say so and exit 1", "[apps]") {
-  const std::string wd = flexmap::testing::temp_dir("app_na");
-  for (const char* app : {"flexmap_train", "flexmap_eval", "flexmap_export"}) {
-    const auto r = run(app, "--config configs/smoke.yaml --work-dir " + wd);
+  for (const auto& [app, r] : run_config_apps("", "app_na")) {
     INFO(app << ": " << r.output);
     CHECK(r.code == 1);
     CHECK_THAT(last_line(r.output), Catch::Contains("is not available yet"));
