@@ -1,0 +1,10 @@
+flexmap_test(geometry
+  test_transform.cpp
+  test_camera.cpp
+  test_polyline.cpp
+  test_geos_context.cpp
+  test_geos_ops.cpp
+  test_map_elements.cpp
+  test_view_frame.cpp
+  test_gt_pipeline.cpp
+)

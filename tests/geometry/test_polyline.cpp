@@ -1,0 +1,81 @@
+#include <cmath>
+
+#include <catch2/catch.hpp>
+
+#include "flexmap/core/error.h"
+#include "flexmap/geometry/polyline.h"
+
+using namespace flexmap::geometry;
+
+namespace {
+constexpr double kTol = 1e-12;
+}
+
+TEST_CASE("length closure area and orientation", "[geometry][polyline]") {
+  const Polyline l{{0, 0}, {3, 0}, {3, 4}};
+  CHECK(polyline_length(l) == Approx(7).margin(kTol));
+  CHECK_FALSE(is_closed(l));
+  const Polyline square{{0, 0}, {1, 0}, {1, 1}, {0, 1}};  // counter-clockwise, open form
+  CHECK(signed_area(square) == Approx(1).margin(kTol));
+  CHECK(signed_area(close_ring(square)) == Approx(1).margin(kTol));
+  CHECK(signed_area(reversed(square)) == Approx(-1).margin(kTol));
+  CHECK(close_ring(square).size() == 5);
+  CHECK(is_closed(close_ring(square)));
+  CHECK(close_ring(close_ring(square)).size() == 5);
+}
+
+TEST_CASE("remove_duplicates keeps the ring closure", "[geometry][polyline]") {
+  const Polyline p{{0, 0}, {0, 0}, {1, 0}, {1, 1e-12}, {1, 1}, {0, 0}};
+  const Polyline d = remove_duplicates(p, 1e-9);
+  REQUIRE(d.size() == 4);
+  CHECK(d.front() == d.back());
+  CHECK((d[1] - Eigen::Vector2d(1, 0)).norm() < kTol);
+}
+
+TEST_CASE("open polylines are resampled at equal arc length", "[geometry][polyline]") {
+  // A 7 m L-shape to 8 points: one point every metre, corners included.
+  const Polyline l{{0, 0}, {3, 0}, {3, 4}};
+  const Polyline r = resample_by_length(l, 8);
+  REQUIRE(r.size() == 8);
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::Vector2d expected = k <= 3 ? Eigen::Vector2d(k, 0) : Eigen::Vector2d(3, k - 3);
+    CHECK((r[k] - expected).norm() < 1e-12);
+  }
+  // 20 points on a straight 19 m line: spacing 1 m; the end point is exact.
+  const Polyline s = resample_by_length({{0, 0}, {19, 0}}, 20);
+  for (size_t k = 1; k < s.size(); ++k) CHECK((s[k] - s[k - 1]).norm() == Approx(1.0).margin(1e-12));
+  CHECK(s.back() == Eigen::Vector2d(19, 0));
+}
+
+TEST_CASE("rings are resampled over the closed loop with the first point repeated last", "[geometry][polyline]") {
+  const Polyline square{{0, 0}, {2, 0}, {2, 2}, {0, 2}};  // perimeter 8
+  // 5 points: the 4 corners and the first again.
+  const Polyline r5 = resample_ring(square, 5);
+  REQUIRE(r5.size() == 5);
+  for (int k = 0; k < 4; ++k) CHECK((r5[k] - square[k]).norm() < kTol);
+  CHECK((r5[4] - square[0]).norm() < kTol);
+  // 9 points: corners and edge midpoints, spacing 1 m; the closed input gives the same result.
+  const Polyline r9 = resample_ring(close_ring(square), 9);
+  REQUIRE(r9.size() == 9);
+  CHECK((r9[1] - Eigen::Vector2d(1, 0)).norm() < kTol);
+  CHECK((r9[7] - Eigen::Vector2d(0, 1)).norm() < kTol);
+  for (size_t k = 1; k < r9.size(); ++k) CHECK((r9[k] - r9[k - 1]).norm() == Approx(1.0).margin(1e-12));
+  CHECK(r9.front() == r9.back());
+}
+
+TEST_CASE("bad polylines throw flexmap::Error", "[geometry][polyline]") {
+  CHECK_THROWS_AS(resample_by_length({{0, 0}, {1, 0}}, 1), flexmap::Error);
+  CHECK_THROWS_AS(resample_by_length({{0, 0}}, 5), flexmap::Error);
+  CHECK_THROWS_AS(resample_by_length({{1, 1}, {1, 1}}, 5), flexmap::Error);  // zero length
+  CHECK_THROWS_AS(resample_by_length({{0, 0}, {NAN, 1}}, 5), flexmap::Error);
+  CHECK_THROWS_AS(resample_ring({{0, 0}, {1, 0}, {0, 0}}, 5), flexmap::Error);  // 2 distinct vertices
+  CHECK_THROWS_WITH(check_polyline({}, "divider 3"), Catch::Contains("divider 3"));
+}
+
+TEST_CASE("transform_points rotates every point", "[geometry][polyline]") {
+  Eigen::Matrix2d m;
+  m << 0, -1, 1, 0;  // +90 deg
+  const Polyline r = transform_points({{1, 0}, {0, 2}}, m);
+  CHECK((r[0] - Eigen::Vector2d(0, 1)).norm() < kTol);
+  CHECK((r[1] - Eigen::Vector2d(-2, 0)).norm() < kTol);
+}
