@@ -31,6 +31,7 @@ function(flexmap_executable target)
   if(FLEXMAP_USE_TCMALLOC AND NOT FLEXMAP_SANITIZE)
     # tcmalloc first, and kept even though nothing references it by symbol.
     target_link_libraries(${target} PRIVATE -Wl,--no-as-needed ${FLEXMAP_TCMALLOC} -Wl,--as-needed)
+    target_compile_definitions(${target} PRIVATE FLEXMAP_WITH_TCMALLOC=1)
   endif()
 endfunction()
 

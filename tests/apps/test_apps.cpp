@@ -106,6 +106,8 @@ TEST_CASE("flexmap_env reports the BLAS and allocator", "[apps]") {
   INFO(r.output);
   CHECK(r.code == 0);
   CHECK_THAT(r.output, Catch::Contains("BLAS:") && Catch::Contains("OpenBLAS"));
+#if defined(FLEXMAP_WITH_TCMALLOC)
   CHECK_THAT(r.output, Catch::Contains("allocator:         tcmalloc"));
   CHECK_THAT(r.output, !Catch::Contains("WARNING"));
+#endif
 }

@@ -11,10 +11,10 @@ TEST_CASE("the BLAS behind libtorch is found and is not the reference one", "[co
 }
 
 TEST_CASE("test binaries run on tcmalloc", "[core][env]") {
-#if defined(__SANITIZE_ADDRESS__)
-  SUCCEED("sanitizer builds use the sanitizer's allocator");
-#else
+#if defined(FLEXMAP_WITH_TCMALLOC)
   CHECK(flexmap::tcmalloc_loaded());
+#else
+  CHECK_FALSE(flexmap::tcmalloc_loaded());  // sanitizer builds or -DFLEXMAP_USE_TCMALLOC=OFF
 #endif
 }
 
@@ -25,7 +25,9 @@ TEST_CASE("the environment report lists versions and measures the matmul roof", 
   for (const char* label : {"libtorch", "CUDA", "OpenCV", "GEOS", "intra-op threads", "devices", "BLAS", "allocator"}) {
     CHECK(std::find(labels.begin(), labels.end(), label) != labels.end());
   }
+#if defined(FLEXMAP_WITH_TCMALLOC)
   CHECK(report.warnings.empty());
+#endif
   // A tiny product: any working BLAS does well over 0.5 GFLOP/s (the reference one ~5).
   CHECK(flexmap::measure_matmul_gflops(128, 0.02) > 0.5);
 }
