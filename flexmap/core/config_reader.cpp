@@ -1,6 +1,7 @@
 #include "flexmap/core/config_reader.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cerrno>
 #include <cstdlib>
 
@@ -74,6 +75,14 @@ double parse_double(const ConfigTree& tree, const YAML::Node& node, const std::s
 std::string parse_string(const ConfigTree& tree, const YAML::Node& node, const std::string& path) {
   if (!node.IsScalar()) throw_type_error(tree, node, path, "a string");
   return node.Scalar();
+}
+
+std::string format_double(double value) {
+  char buf[64];
+  const auto result = std::to_chars(buf, buf + sizeof buf, value);
+  std::string text(buf, result.ptr);
+  if (text.find_first_of(".eEn") == std::string::npos) text += ".0";  // 'n': inf/nan stay as they are
+  return text;
 }
 
 std::string closest_key(const std::string& key, const std::vector<std::string>& candidates) {

@@ -50,6 +50,10 @@ std::string parse_string(const ConfigTree& tree, const YAML::Node& node, const s
 [[noreturn]] void throw_type_error(const ConfigTree& tree, const YAML::Node& node,
                                    const std::string& path, const std::string& expected);
 
+// The shortest text that reads back to exactly `value`, always with a '.' or an exponent so that
+// it stays a float ("2.0", "0.25", "2e-04").
+std::string format_double(double value);
+
 // The closest of `candidates` to `key` by edit distance, or "" when none is close.
 std::string closest_key(const std::string& key, const std::vector<std::string>& candidates);
 
@@ -149,7 +153,9 @@ class Writer {
 
   template <class T>
   static YAML::Node encode(T& value) {
-    if constexpr (std::is_same_v<T, bool> || std::is_arithmetic_v<T> || std::is_same_v<T, std::string>) {
+    if constexpr (std::is_floating_point_v<T>) {
+      return YAML::Node(format_double(static_cast<double>(value)));
+    } else if constexpr (std::is_same_v<T, bool> || std::is_arithmetic_v<T> || std::is_same_v<T, std::string>) {
       return YAML::Node(value);
     } else if constexpr (is_vector<T>::value) {
       YAML::Node seq(YAML::NodeType::Sequence);

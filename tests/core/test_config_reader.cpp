@@ -132,3 +132,13 @@ TEST_CASE("closest_key suggests only near misses", "[core][config]") {
   CHECK(closest_key("bogus", {"model", "data", "train"}).empty());
   CHECK(closest_key("lr", {"lr_min", "l2"}) == "l2");
 }
+
+TEST_CASE("doubles are written in their shortest exact form", "[core][config]") {
+  using flexmap::config::format_double;
+  CHECK(format_double(2.0) == "2.0");
+  CHECK(format_double(2e-4) == "2e-04");
+  CHECK(format_double(1e-5) == "1e-05");
+  CHECK(format_double(1.0 / 3.0) == "0.3333333333333333");
+  CHECK(std::stod(format_double(1.0 / 3.0)) == 1.0 / 3.0);
+  CHECK(format_double(-30.0) == "-30.0");
+}
