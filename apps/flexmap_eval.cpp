@@ -1,14 +1,193 @@
 // flexmap_eval: Evaluate a checkpoint or prediction files: per-view Chamfer AP and scene-level mIoU.
+//   flexmap_eval --config C --predictions P --ground-truth G [--configs front,all6] [--vis N]
+// P may hold view-frame predictions or an external method's ego-frame ones (meta.frame "ego").
+// Writes metrics.json, metrics.md, <config>/metrics.json and vis/ into the work dir (docs/evaluation.md).
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
+#include <spdlog/spdlog.h>
+
 #include "flexmap/core/app.h"
+#include "flexmap/core/error.h"
+#include "flexmap/eval/drawing.h"
+#include "flexmap/eval/ego_predictions.h"
+#include "flexmap/eval/evaluator.h"
+#include "flexmap/eval/report.h"
+#include "flexmap/eval/result_file.h"
+
+namespace {
+
+using namespace flexmap;
+using namespace flexmap::eval;
+
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+std::string join(const std::vector<std::string>& items) {
+  std::string s;
+  for (const auto& i : items) s += (s.empty() ? "" : ", ") + i;
+  return s;
+}
+
+std::string join_numbers(const std::vector<double>& v) {
+  std::string s;
+  for (double d : v) s += (s.empty() ? "" : ", ") + threshold_key(d);
+  return s;
+}
+
+void write_pictures(const std::string& dir, const ResultFile& gt, const ResultFile& pred, const NamedConfig& config,
+                    int64_t count, const DrawSettings& ds, const std::string& gt_dir) {
+  std::map<std::string, const ResultFrame*> pred_by_key;
+  for (const ResultFrame& f : pred.frames) pred_by_key[frame_key(f.sample, f.view)] = &f;
+  const auto samples = config_samples(gt, config);
+  const std::string out = dir + "/vis/" + config.first;
+  std::set<std::string> scenes;
+  for (size_t i = 0; i < samples.size() && static_cast<int64_t>(i) < count; ++i) {
+    for (const ResultFrame* g : samples[i]) {
+      const ResultFrame* p = pred_by_key.at(frame_key(g->sample, g->view));
+      const std::string stem = out + "/" + g->sample + "_" + g->view;
+      write_png(stem + "_bev.png", draw_bev_view(*g, p, ds));
+      if (g->camera) {
+        cv::Mat image;
+        if (!g->image.empty()) {
+          const std::filesystem::path path = std::filesystem::path(gt_dir) / g->image;
+          image = cv::imread(path.string(), cv::IMREAD_COLOR);
+          if (image.empty()) spdlog::warn("{}: cannot read image {}; drawing on a blank canvas", stem, path.string());
+        }
+        write_png(stem + "_cam.png", draw_camera_view(*g, p, image, ds));
+      }
+    }
+    scenes.insert(samples[i].front()->scene);
+  }
+  for (const std::string& scene : scenes) {
+    std::vector<std::vector<const ResultFrame*>> gs, ps;
+    bool posed = true;
+    for (const auto& views : samples) {
+      if (views.front()->scene != scene) continue;
+      std::vector<const ResultFrame*> p;
+      for (const ResultFrame* g : views) {
+        posed = posed && g->camera && g->ego_pose;
+        p.push_back(pred_by_key.at(frame_key(g->sample, g->view)));
+      }
+      gs.push_back(views);
+      ps.push_back(std::move(p));
+    }
+    const std::string name = scene.empty() ? "all" : scene;
+    if (!posed) {
+      spdlog::warn("scene {}: no scene map (it needs \"camera\" and \"ego_pose\" on every ground-truth frame)", name);
+      continue;
+    }
+    write_png(out + "/scene_" + name + ".png", draw_scene_map(gs, ps, ds));
+  }
+  spdlog::info("pictures of {}: {}", config.first, out);
+}
+
+int run_eval(AppContext& ctx) {
+  const ExperimentOptions& opts = ctx.config->options;
+  EvalOptions eval = opts.eval();
+  const auto& cli = ctx.cli;
+  const auto checkpoint = cli.value("checkpoint");
+  const auto pred_path = cli.value("predictions");
+  const auto gt_path = cli.value("ground-truth");
+  if (checkpoint && (pred_path || gt_path)) {
+    throw usage_error("--checkpoint and --predictions/--ground-truth are exclusive (see flexmap_eval --help)");
+  }
+  if (checkpoint) {
+    throw runtime_error("--checkpoint " + *checkpoint,
+                        "evaluating a checkpoint is not available yet: it needs the FlexMap model (fusion, enhancer, "
+                        "decoder in flexmap/model) and the dataset loader (flexmap/data); prediction files can be "
+                        "scored with --predictions FILE --ground-truth FILE");
+  }
+  if (!pred_path || !gt_path) {
+    throw usage_error("give --predictions FILE and --ground-truth FILE (or --checkpoint FILE) (see flexmap_eval --help)");
+  }
+  if (const auto v = cli.value("vis")) {
+    try {
+      size_t pos = 0;
+      const long long n = std::stoll(*v, &pos);
+      if (pos != v->size() || n < 0) throw std::invalid_argument("");
+      eval.vis(n);
+    } catch (const std::exception&) {
+      throw usage_error("--vis: expected a non-negative integer, got '" + *v + "'");
+    }
+  }
+  std::vector<std::string> names = eval.camera_configs();
+  if (const auto c = cli.value("configs")) names = split_list(*c);
+  if (names.empty()) throw usage_error("--configs: no camera configuration named");
+  std::vector<NamedConfig> configs;
+  std::set<std::string> streams;
+  for (const std::string& n : names) {
+    const auto it = opts.data().camera_configs().find(n);
+    if (it == opts.data().camera_configs().end()) {
+      std::vector<std::string> known;
+      for (const auto& kv : opts.data().camera_configs()) known.push_back(kv.first);
+      throw usage_error("--configs: unknown camera configuration '" + n + "' (defined: " + join(known) + ")");
+    }
+    configs.emplace_back(n, it->second);
+    streams.insert(it->second.begin(), it->second.end());
+  }
+
+  const ResultFile gt = read_result_file(*gt_path, FileKind::kGroundTruth);
+  ResultFile pred = read_result_file(*pred_path, FileKind::kPredictions);
+  const bool ego = pred.meta.frame == CoordinateFrame::kEgo;
+  if (ego) {
+    spdlog::info("{}: ego-frame predictions; moving them to the view frames with the GT pipeline", *pred_path);
+    pred = ego_predictions_to_views(pred, gt, streams, opts.data().gt(), eval.num_threads());
+    write_result_file(ctx.work_dir + "/predictions_view.json", pred, FileKind::kPredictions);
+  }
+  const EvalResult result = evaluate(gt, pred, configs, eval, opts.data().gt().bev_range());
+
+  ReportSettings settings = {
+      {"config", cli.config_file() + " (resolved: " + ctx.work_dir + "/config.yaml)"},
+      {"mode", ego ? "ego-frame predictions moved to the view frames (paper baseline protocol)" : "view-frame predictions"},
+      {"predictions", *pred_path},
+      {"ground_truth", *gt_path},
+      {"classes", join(eval.classes())},
+      {"thresholds", join_numbers(eval.thresholds()) + " m (Chamfer)"},
+      {"num_points", std::to_string(eval.num_points())},
+      {"bev_range", join_numbers(opts.data().gt().bev_range()) + " m (view frame)"},
+      {"AP", "area under the monotone precision envelope (MapTR / mmdet 'area'), per stream, averaged over streams"},
+      {"miou", eval.miou() + ", canvas " + std::to_string(eval.canvas()[0]) + " x " + std::to_string(eval.canvas()[1]) +
+                   ", ego range " + join_numbers(eval.miou_range()) + " m, line width " + threshold_key(eval.line_width()) +
+                   " m, score >= " + threshold_key(eval.score_threshold())},
+      {"configs", join(names)}};
+  std::fputs(format_report(result, settings).c_str(), stdout);
+  std::fflush(stdout);
+  write_reports(ctx.work_dir, result, settings);
+  spdlog::info("metrics written to {}/metrics.json and metrics.md", ctx.work_dir);
+
+  if (eval.vis() > 0) {
+    DrawSettings ds;
+    ds.classes = eval.classes();
+    ds.bev_range = opts.data().gt().bev_range();
+    ds.score_threshold = eval.score_threshold();
+    const std::string gt_dir = std::filesystem::path(*gt_path).parent_path().string();
+    for (const NamedConfig& c : configs) write_pictures(ctx.work_dir, gt, pred, c, eval.vis(), ds, gt_dir);
+  }
+  return 0;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   flexmap::AppSpec spec{"flexmap_eval",
                         "Evaluate a checkpoint or prediction files: per-view Chamfer AP and scene-level mIoU.",
                         /*uses_config=*/true, {}};
-  spec.options = {{"checkpoint", "FILE", "model checkpoint to run", false},
-                  {"predictions", "FILE", "predictions JSON (DESIGN.md 4.1) to score", false},
+  spec.options = {{"checkpoint", "FILE", "model checkpoint to run (not available yet)", false},
+                  {"predictions", "FILE", "predictions JSON (DESIGN.md 4.1; view or ego frame) to score", false},
                   {"ground-truth", "FILE", "ground-truth JSON to score against", false},
-                  {"configs", "LIST", "camera configurations to evaluate, comma separated", false},
-                  {"vis", "N", "write pictures for the first N samples", false}};
-  return flexmap::run_unavailable_app(spec, argc, argv, "evaluation, issue 6");
+                  {"configs", "LIST", "camera configurations to evaluate, comma separated (default eval.camera_configs)", false},
+                  {"vis", "N", "write pictures for the first N samples of each configuration", false}};
+  return flexmap::run_app(spec, argc, argv, run_eval);
 }

@@ -20,11 +20,18 @@ struct EvalOptions {
   TORCH_ARG(double, line_width) = 2.0;         // mIoU line width, m
   TORCH_ARG(int64_t, num_threads) = 0;         // 0 = all cores
   TORCH_ARG(int64_t, vis) = 0;                 // pictures for the first N samples
+  // mIoU: "auto" (when the ground truth carries camera metadata), "on" (required), "off".
+  TORCH_ARG(std::string, miou) = "auto";
+  // Ego-frame area of the mIoU canvas, [x_min, y_min, x_max, y_max] m: x (forward) spans the
+  // canvas width, y (left) its height (0.3 m/px with the default canvas).
+  TORCH_ARG(std::vector<double>, miou_range) = {-60.0, -30.0, 60.0, 30.0};
+  // Predictions with score >= this are rasterised for mIoU and drawn in pictures (AP uses all).
+  TORCH_ARG(double, score_threshold) = 0.4;
 
  public:
   template <class V> void visit(V& v) {
     FLEXMAP_FIELDS(v, classes, thresholds, num_points, top_k, camera_configs, canvas, line_width,
-                   num_threads, vis)
+                   num_threads, vis, miou, miou_range, score_threshold)
     v.check(!classes().empty(), "classes", "must name at least one class");
     v.check(!thresholds().empty(), "thresholds", "must list at least one threshold");
     for (const double t : thresholds()) v.check(t > 0, "thresholds", "every threshold must be > 0");
@@ -34,6 +41,11 @@ struct EvalOptions {
     v.check(line_width() > 0, "line_width", "must be > 0");
     v.check(num_threads() >= 0, "num_threads", "must be >= 0");
     v.check(vis() >= 0, "vis", "must be >= 0");
+    v.check(thresholds().size() <= 32, "thresholds", "at most 32 thresholds");
+    v.check(miou() == "auto" || miou() == "on" || miou() == "off", "miou", "must be auto, on or off");
+    v.check(miou_range().size() == 4 && miou_range()[0] < miou_range()[2] && miou_range()[1] < miou_range()[3],
+            "miou_range", "must be [x_min, y_min, x_max, y_max] with x_min < x_max, y_min < y_max");
+    v.check(score_threshold() >= 0 && score_threshold() <= 1, "score_threshold", "must be in [0, 1]");
   }
 };
 

@@ -94,11 +94,22 @@ TEST_CASE("check-config validates and writes the resolved config and log", "[app
 }
 
 TEST_CASE("capabilities that have not landed say so and exit 1", "[apps]") {
-  for (const auto& [app, r] : run_config_apps("", "app_na")) {
-    INFO(app << ": " << r.output);
+  const std::string wd = flexmap::testing::temp_dir("app_na");
+  for (const std::string args : {"flexmap_train", "flexmap_export", "flexmap_eval --checkpoint x.pt"}) {
+    const auto app = args.substr(0, args.find(' '));
+    const auto r = run(app, "--config configs/smoke.yaml --work-dir " + wd + args.substr(app.size()));
+    INFO(args << ": " << r.output);
     CHECK(r.code == 1);
     CHECK_THAT(last_line(r.output), Catch::Contains("is not available yet"));
   }
+}
+
+TEST_CASE("flexmap_eval without an input is a usage error", "[apps]") {
+  const std::string wd = flexmap::testing::temp_dir("app_eval_usage");
+  const auto r = run("flexmap_eval", "--config configs/smoke.yaml --work-dir " + wd);
+  INFO(r.output);
+  CHECK(r.code == 2);
+  CHECK_THAT(last_line(r.output), Catch::Contains("give --predictions FILE and --ground-truth FILE"));
 }
 
 TEST_CASE("flexmap_env reports the BLAS and allocator", "[apps]") {

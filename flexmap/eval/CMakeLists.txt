@@ -1,0 +1,15 @@
+# The evaluation library (DESIGN.md section 4). The area is named `evaluation` because the target
+# name flexmap_eval belongs to the app (apps/flexmap_eval.cpp).
+flexmap_area(evaluation
+  SOURCES
+    result_file.cpp
+    chamfer.cpp
+    average_precision.cpp
+    ego_predictions.cpp
+    evaluator.cpp
+    miou.cpp
+    report.cpp
+    drawing.cpp
+  DEPS
+    flexmap_geometry nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs Threads::Threads
+)

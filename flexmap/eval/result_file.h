@@ -1,0 +1,72 @@
+#pragma once
+// Prediction / ground-truth files (DESIGN.md 4.1) and the optional per-frame metadata of
+// docs/evaluation.md ("camera", "ego_pose", "scene", "timestamp", "image"): parsing with strict
+// checks (every problem is a flexmap::Error kInput naming the file, frame and element) and writing.
+//
+//   {"meta": {"bev_range": [...], "classes": [...], "frame": "view" | "ego", "units": "m"},
+//    "frames": [{"sample": s, "view": v, "elements": [{"class": c, "score": p, "points": [[x, y], ...]}]}]}
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "flexmap/geometry/camera.h"
+#include "flexmap/geometry/polyline.h"
+#include "flexmap/geometry/transform.h"
+
+namespace flexmap::eval {
+
+enum class FileKind { kPredictions, kGroundTruth };
+enum class CoordinateFrame { kView, kEgo };
+
+struct ResultElement {
+  int cls = 0;
+  double score = 1.0;                  // predictions only (ground truth: 1)
+  geometry::Polyline points;           // [K] (x, y) m, K >= 2
+};
+
+struct ResultFrame {
+  std::string sample;
+  std::string view;                    // camera stream; "" in an ego-frame prediction file
+  std::vector<ResultElement> elements;
+  // Optional metadata (docs/evaluation.md); absent fields stay nullopt / empty.
+  std::optional<geometry::CameraModel> camera;     // "camera": intrinsics, image_size, sensor2ego
+  std::optional<geometry::Rigid3> ego_pose;        // "ego_pose": ego -> global
+  std::string scene;                               // "scene"
+  std::optional<int64_t> timestamp;                // "timestamp" (any unit; used for ordering)
+  std::string image;                               // "image": camera image path (relative to the file)
+};
+
+struct ResultMeta {
+  std::vector<double> bev_range = {-30.0, -30.0, 30.0, 30.0};
+  std::vector<std::string> classes = {"divider", "ped_crossing", "boundary"};
+  CoordinateFrame frame = CoordinateFrame::kView;
+  std::string units = "m";
+};
+
+struct ResultFile {
+  ResultMeta meta;
+  std::vector<ResultFrame> frames;
+  std::string source;                  // file path (or "<memory>") used in error messages
+};
+
+// Parses a file's JSON text. Checks: meta fields present and typed (units must be "m", frame
+// "view" or "ego", bev_range [x_min < x_max, y_min < y_max]); every frame has "sample" (and "view"
+// unless frame == "ego", where "view" must be absent) and "elements"; class ids in
+// [0, classes.size()); >= 2 finite points per element; predictions need a finite "score", ground
+// truth must not carry one; (sample, view) unique. `source` prefixes errors.
+ResultFile parse_result_file(const nlohmann::json& json, FileKind kind, const std::string& source);
+// Reads and parses a file (malformed JSON is an input error with the parser's position).
+ResultFile read_result_file(const std::string& path, FileKind kind);
+
+// The file as JSON (metadata written where present; scores only for predictions).
+nlohmann::json to_json(const ResultFile& file, FileKind kind);
+// Writes to_json(...) atomically, one frame per line.
+void write_result_file(const std::string& path, const ResultFile& file, FileKind kind);
+
+// "<sample>/<view>" (or "<sample>" for ego frames): the key used in messages and lookups.
+std::string frame_key(const std::string& sample, const std::string& view);
+
+}  // namespace flexmap::eval

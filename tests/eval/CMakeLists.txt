@@ -1,0 +1,10 @@
+flexmap_test(eval
+  test_result_file.cpp
+  test_chamfer.cpp
+  test_average_precision.cpp
+  test_ego_predictions.cpp
+  test_evaluator.cpp
+  test_miou.cpp
+  test_report.cpp
+  test_drawing.cpp
+)
