@@ -8,8 +8,7 @@
 
 using namespace flexmap;
 using namespace flexmap::eval;
-using flexmap::testing::segment;
-using flexmap::testing::shifted;
+using namespace flexmap::testing;
 
 namespace {
 // Brute-force double-precision reference.

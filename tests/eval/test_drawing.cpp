@@ -10,9 +10,7 @@
 
 using namespace flexmap;
 using namespace flexmap::eval;
-using flexmap::testing::element;
-using flexmap::testing::frame;
-using flexmap::testing::segment;
+using namespace flexmap::testing;
 
 namespace {
 bool is_white(const cv::Mat& img, int row, int col) { return img.at<cv::Vec3b>(row, col) == cv::Vec3b(255, 255, 255); }

@@ -9,11 +9,7 @@
 
 using namespace flexmap;
 using namespace flexmap::eval;
-using flexmap::testing::element;
-using flexmap::testing::file;
-using flexmap::testing::frame;
-using flexmap::testing::make_camera;
-using flexmap::testing::segment;
+using namespace flexmap::testing;
 
 namespace {
 

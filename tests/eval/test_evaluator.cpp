@@ -8,11 +8,7 @@
 
 using namespace flexmap;
 using namespace flexmap::eval;
-using flexmap::testing::element;
-using flexmap::testing::file;
-using flexmap::testing::frame;
-using flexmap::testing::segment;
-using flexmap::testing::shifted;
+using namespace flexmap::testing;
 
 namespace {
 
