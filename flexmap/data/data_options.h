@@ -9,6 +9,7 @@
 #include <torch/arg.h>
 
 #include "flexmap/core/config_fields.h"
+#include "flexmap/data/synthetic/synthetic_options.h"
 
 namespace flexmap::data {
 
@@ -56,10 +57,11 @@ struct DataOptions {
   // Named camera configurations: name -> camera streams. The default is the nuScenes set of
   // DESIGN.md section 3; configs/_base_/cameras/av2.yaml replaces it for Argoverse 2.
   TORCH_ARG(CameraConfigMap, camera_configs) = nuscenes_camera_configs();
+  TORCH_ARG(SyntheticOptions, synthetic) = {};  // the built-in world (dataset: synthetic)
 
  public:
   template <class V> void visit(V& v) {
-    FLEXMAP_FIELDS(v, dataset, root, version, image_size, gt, camera_configs)
+    FLEXMAP_FIELDS(v, dataset, root, version, image_size, gt, camera_configs, synthetic)
     v.check(dataset() == "synthetic" || dataset() == "nuscenes" || dataset() == "av2", "dataset",
             "must be one of synthetic, nuscenes, av2 (got '" + dataset() + "')");
     v.check(image_size().size() == 2, "image_size", "must be [H, W]");

@@ -1,0 +1,100 @@
+// flexmap_synth: pictures of the synthetic world (camera images + view-frame GT in BEV as PNG) and
+// the synthetic dataset written to disk in nuScenes on-disk format.
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <spdlog/spdlog.h>
+
+#include "flexmap/core/app.h"
+#include "flexmap/core/error.h"
+#include "flexmap/data/synthetic/nuscenes_writer.h"
+#include "flexmap/data/synthetic/sample_drawing.h"
+#include "flexmap/data/synthetic/synthetic_dataset.h"
+
+namespace {
+
+using namespace flexmap;
+using namespace flexmap::data::synthetic;
+
+int64_t parse_count(const std::string& text, const std::string& option) {
+  try {
+    size_t used = 0;
+    const long long v = std::stoll(text, &used);
+    if (used == text.size() && v >= 0) return v;
+  } catch (const std::exception&) {
+  }
+  throw usage_error("--" + option + " expects a non-negative integer, got '" + text + "'");
+}
+
+Split parse_split(const std::optional<std::string>& text) {
+  if (!text || *text == "train") return Split::kTrain;
+  if (*text == "val") return Split::kVal;
+  throw usage_error("--split must be train or val, got '" + *text + "'");
+}
+
+// A camera configuration name from data.camera_configs, or a comma-separated list of streams.
+std::vector<std::string> parse_cameras(const data::DataOptions& options, const std::optional<std::string>& text) {
+  if (!text || text->empty()) return {};
+  const auto it = options.camera_configs().find(*text);
+  if (it != options.camera_configs().end()) return it->second;
+  std::vector<std::string> names;
+  std::stringstream ss(*text);
+  for (std::string name; std::getline(ss, name, ',');) {
+    if (!name.empty()) names.push_back(name);
+  }
+  return names;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  AppSpec spec{"flexmap_synth",
+               "Draw synthetic samples (camera images + view-frame GT in BEV, PNG) or write the synthetic "
+               "dataset in nuScenes on-disk format.",
+               /*uses_config=*/true, {}};
+  spec.options = {
+      {"split", "NAME", "train (default) or val", false},
+      {"index", "N", "sample index to draw (repeatable; default 0)", true},
+      {"cameras", "NAME", "camera configuration or comma-separated streams (default: the whole rig)", false},
+      {"output", "DIR", "folder for the PNGs (default: <work dir>/synthetic)", false},
+      {"row-height", "PX", "height of one camera row in the PNG (default 256)", false},
+      {"nuscenes", "DIR", "write the dataset in nuScenes format to DIR instead of drawing", false},
+      {"scenes", "N", "with --nuscenes: scenes per split (default: all of the config's)", false},
+      {"version", "NAME", "with --nuscenes: the table folder (default v1.0-synthetic)", false}};
+  return run_app(spec, argc, argv, [](AppContext& ctx) {
+    const auto& options = ctx.config->options.data();
+    if (const auto dir = ctx.cli.value("nuscenes")) {
+      NuscenesWriteOptions w;
+      w.root = *dir;
+      if (const auto v = ctx.cli.value("version")) w.version = *v;
+      if (const auto n = ctx.cli.value("scenes")) w.max_scenes = parse_count(*n, "scenes");
+      const auto summary = write_nuscenes(options, w);
+      std::printf("wrote %lld scenes, %lld samples, %lld images to %s\n", static_cast<long long>(summary.scenes),
+                  static_cast<long long>(summary.samples), static_cast<long long>(summary.images), dir->c_str());
+      return 0;
+    }
+    const SyntheticDataset dataset(options, parse_split(ctx.cli.value("split")));
+    const auto cameras = parse_cameras(options, ctx.cli.value("cameras"));
+    const std::string out_dir = ctx.cli.value("output").value_or(ctx.work_dir + "/synthetic");
+    std::filesystem::create_directories(out_dir);
+    std::vector<int64_t> indices;
+    for (const auto& text : ctx.cli.values("index")) indices.push_back(parse_count(text, "index"));
+    if (indices.empty()) indices.push_back(0);
+    for (const int64_t index : indices) {
+      const auto sample = dataset.sample(index, cameras);
+      const auto row_height = ctx.cli.value("row-height");
+      const int64_t height = row_height ? parse_count(*row_height, "row-height") : 256;
+      if (height < 32 || height > 2048) throw usage_error("--row-height must be in [32, 2048]");
+      cv::Mat picture = draw_sample(sample, options.gt(), static_cast<int>(height));
+      cv::cvtColor(picture, picture, cv::COLOR_RGB2BGR);
+      const std::string file = out_dir + "/" + sample.token + ".png";
+      if (!cv::imwrite(file, picture)) throw runtime_error(file, "cannot write PNG");
+      spdlog::info("flexmap_synth: {} ({} views) -> {}", sample.token, sample.views.size(), file);
+      std::printf("%s\n", file.c_str());
+    }
+    return 0;
+  });
+}

@@ -1,0 +1,13 @@
+flexmap_area(data
+  SOURCES
+    synthetic/road_network.cpp
+    synthetic/trajectory.cpp
+    synthetic/rigs.cpp
+    synthetic/ground_texture.cpp
+    synthetic/renderer.cpp
+    synthetic/synthetic_dataset.cpp
+    synthetic/sample_drawing.cpp
+    synthetic/nuscenes_writer.cpp
+  DEPS
+    flexmap_geometry opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json
+)

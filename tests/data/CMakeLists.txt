@@ -1,0 +1,12 @@
+flexmap_test(data
+  test_road_network.cpp
+  test_rigs.cpp
+  test_trajectory.cpp
+  test_renderer.cpp
+  test_sample_drawing.cpp
+  test_ground_texture.cpp
+  test_synthetic_dataset.cpp
+  test_round_trip.cpp
+  test_nuscenes_writer.cpp
+  test_synthetic_options.cpp
+)
