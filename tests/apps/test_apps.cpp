@@ -72,7 +72,7 @@ TEST_CASE("config and usage errors exit 2 with one line", "[apps]") {
 }
 
 TEST_CASE("help prints the options and exits 0", "[apps]") {
-  for (const char* app : {"flexmap_env", "flexmap_train", "flexmap_eval", "flexmap_export"}) {
+  for (const char* app : {"flexmap_env", "flexmap_train", "flexmap_eval", "flexmap_export", "flexmap_synth"}) {
     const auto r = run(app, "--help");
     INFO(app);
     CHECK(r.code == 0);
