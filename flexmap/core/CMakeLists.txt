@@ -10,6 +10,10 @@ flexmap_area(core TORCH
     command_line.cpp
     app.cpp
     env_info.cpp
+    state_dict.cpp
+    torch_zip.cpp
+    pickle_reader.cpp
+    safetensors.cpp
   DEPS
     spdlog::spdlog ${FLEXMAP_YAML_TARGET} opencv_core GEOS::geos_c nlohmann_json::nlohmann_json Threads::Threads ${CMAKE_DL_LIBS}
 )

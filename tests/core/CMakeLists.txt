@@ -8,4 +8,7 @@ flexmap_test(core
   test_atomic_file.cpp
   test_command_line.cpp
   test_env_info.cpp
+  test_state_dict.cpp
+  test_torch_zip.cpp
+  test_safetensors.cpp
 )

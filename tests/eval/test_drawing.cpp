@@ -30,7 +30,7 @@ TEST_CASE("BEV drawing puts GT and predictions where they are", "[eval][drawing]
   CHECK(is_white(img, 240, 240 + 40));
 }
 
-TEST_CASE("camera picture projects ground points; the scene map needs poses", "[eval][drawing]") {
+TEST_CASE("camera picture projects ground points and the scene map needs poses", "[eval][drawing]") {
   ResultFrame gt = frame("s0", "F", {element(0, segment(0, 5, 0, 40))});  // straight ahead
   gt.camera = testing::make_camera("F", 0, {0, 0, 1.5});
   const cv::Mat img = draw_camera_view(gt, nullptr, cv::Mat(), DrawSettings{});

@@ -57,7 +57,7 @@ TEST_CASE("a prediction shifted by 0.7 m is TP only at 1.0 and 1.5 m", "[eval][e
   CHECK(*r.configs[0].map == Approx(2.0 / 3.0));
 }
 
-TEST_CASE("a duplicate prediction is a false positive; the higher score wins", "[eval][evaluator]") {
+TEST_CASE("a duplicate prediction is a false positive and the higher score wins", "[eval][evaluator]") {
   const MatchSettings s;
   // The 0.9 duplicate is 0.3 m off, the exact one has 0.8: greedy by score makes the worse one the TP.
   const FrameMatch f = match_frame({element(0, kA, 0.8), element(0, shifted(kA, 0.3, 0), 0.9)}, {element(0, kA)}, s);
@@ -142,7 +142,7 @@ TEST_CASE("bad pairings and metadata give clear errors", "[eval][evaluator]") {
                     Catch::Contains("bev_range"));
 }
 
-TEST_CASE("mIoU 'auto' without camera metadata is skipped with a note; 'on' is an error", "[eval][evaluator]") {
+TEST_CASE("mIoU 'auto' without camera metadata is skipped with a note and 'on' is an error", "[eval][evaluator]") {
   EvalOptions o = options();
   o.miou("auto");
   const auto gt = file({frame("s0", "F", {element(0, kA)})}, "gt.json");

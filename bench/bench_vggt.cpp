@@ -1,0 +1,202 @@
+// Benchmarks of the VGGT geometry transformer (not a unit test):
+//   bench_vggt forward [--preset 1b|tiny|both] [--height 294] [--width 518] [--frames 1] [--repeats 2]
+//                      [--threads 0 (= every hardware thread)]
+//     forward time and achieved GFLOP/s next to this machine's measured fp32 matmul rate
+//   bench_vggt save --dir DIR    VGGT-1B random weights -> DIR/model.pt and DIR/model.safetensors
+//   bench_vggt load --file PATH  strict load of a VGGT-1B state dict into a fresh module
+// FLOPs are counted as VGGT does: (4 + 2 * mlp_ratio) C^2 MACs per token per block (12 C^2 for
+// ViT-L) + 2 N^2 C MACs of attention per sequence of N tokens + the patchify conv; 1 MAC = 2 FLOPs.
+#include <sys/resource.h>
+#include <time.h>
+
+#include <chrono>
+#include <cstdio>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "flexmap/core/env_info.h"
+#include "flexmap/core/error.h"
+#include "flexmap/core/state_dict.h"
+#include "flexmap/core/torch_zip.h"
+#include "flexmap/model/vggt/aggregator.h"
+
+using flexmap::model::vggt::Aggregator;
+using flexmap::model::vggt::AggregatorOptions;
+
+namespace {
+
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+double cpu_s() {  // CPU time of the whole process (all threads)
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// fp32 matmul GFLOP per CPU-second (2048^3, best of a few): the roof in the units of cpu_s().
+double matmul_gflop_per_cpu_s() {
+  torch::NoGradGuard no_grad;
+  const auto a = torch::randn({2048, 2048}), b = torch::randn({2048, 2048});
+  auto c = torch::empty({2048, 2048});
+  torch::mm_out(c, a, b);
+  double best = 0.0;
+  for (int i = 0; i < 5; ++i) {
+    const double t0 = cpu_s();
+    torch::mm_out(c, a, b);
+    best = std::max(best, 2.0 * 2048.0 * 2048.0 * 2048.0 / (cpu_s() - t0) * 1e-9);
+  }
+  return best;
+}
+
+double peak_rss_gib() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / (1024.0 * 1024.0);  // ru_maxrss is in KiB
+}
+
+AggregatorOptions preset(const std::string& name) {
+  AggregatorOptions o;  // defaults = VGGT-1B
+  if (name == "tiny") {  // configs/_base_/geometry/vggt_tiny.yaml
+    o.embed_dim(64).depth(4).num_heads(4).mlp_ratio(2.0).out_layers({0, 1, 2, 3});
+    o.patch_embed().depth(2).num_heads(4).mlp_ratio(2.0);
+  } else if (name != "1b") {
+    throw flexmap::usage_error("unknown preset '" + name + "' (1b | tiny)");
+  }
+  return o;
+}
+
+double forward_flops(const AggregatorOptions& o, int64_t b, int64_t s, int64_t h, int64_t w) {
+  const double c = static_cast<double>(o.embed_dim());
+  const double patches = static_cast<double>((h / o.patch_size()) * (w / o.patch_size()));
+  const double frames = static_cast<double>(b * s);
+  const double p = 1.0 + o.num_register_tokens() + patches;  // tokens per frame (DINOv2 and aggregator alike)
+  auto block = [&](double mlp_ratio, double tokens, double seq_len, double sequences) {
+    return 2.0 * ((4.0 + 2.0 * mlp_ratio) * c * c * tokens + 2.0 * seq_len * seq_len * c * sequences);
+  };
+  double f = 2.0 * frames * patches * 3.0 * o.patch_size() * o.patch_size() * c;  // patchify conv
+  f += o.patch_embed().depth() * block(o.patch_embed().mlp_ratio(), frames * p, p, frames);
+  f += o.depth() * block(o.mlp_ratio(), frames * p, p, frames);                                  // frame blocks
+  f += o.depth() * block(o.mlp_ratio(), frames * p, static_cast<double>(s) * p, static_cast<double>(b));  // global
+  return f;
+}
+
+std::string arg(const std::vector<std::string>& args, const std::string& name, const std::string& fallback) {
+  for (size_t i = 0; i + 1 < args.size(); ++i) {
+    if (args[i] == name) return args[i + 1];
+  }
+  return fallback;
+}
+
+void bench_forward(const std::vector<std::string>& args) {
+  const std::string which = arg(args, "--preset", "both");
+  const int64_t h = std::stoll(arg(args, "--height", "294")), w = std::stoll(arg(args, "--width", "518"));
+  const int64_t s = std::stoll(arg(args, "--frames", "1"));
+  const int repeats = std::stoi(arg(args, "--repeats", "2"));
+  const int threads = std::stoi(arg(args, "--threads", "0"));  // 0 = every hardware thread
+  at::set_num_threads(threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency()));
+  const auto blas = flexmap::detect_blas();
+  std::printf("threads %d, BLAS %s, tcmalloc %s\n", at::get_num_threads(), blas.library.c_str(),
+              flexmap::tcmalloc_loaded() ? "yes" : "no");
+  std::vector<std::string> presets = which == "both" ? std::vector<std::string>{"tiny", "1b"} : std::vector<std::string>{which};
+  for (const auto& name : presets) {
+    torch::manual_seed(0);
+    const double t0 = now_s();
+    Aggregator agg(preset(name));
+    const double t_init = now_s() - t0;
+    const auto images = torch::rand({1, s, 3, h, w});
+    agg(images);  // warm-up
+    const double roof_before = flexmap::measure_matmul_gflops(2048, 2.0);
+    const int runs = name == "tiny" ? std::max(repeats, 20) : repeats;
+    double best = 1e30, total = 0.0, best_cpu = 1e30;
+    for (int r = 0; r < runs; ++r) {
+      const double a = now_s(), ca = cpu_s();
+      const auto out = agg(images);
+      const double dt = now_s() - a;
+      best = std::min(best, dt);
+      best_cpu = std::min(best_cpu, cpu_s() - ca);
+      total += dt;
+    }
+    // The roof is measured right before and after the timed runs (this machine is shared).
+    const double roof = 0.5 * (roof_before + flexmap::measure_matmul_gflops(2048, 2.0));
+    const double gflop = forward_flops(agg->options, 1, s, h, w) * 1e-9;
+    std::printf("%-4s %ldx%ld x%ld frame(s): init %.1f s, forward best %.4f s (mean %.4f s over %d), %.1f GFLOP -> "
+                "%.1f GFLOP/s = %.0f%% of the measured fp32 matmul %.1f GFLOP/s, peak RSS %.2f GiB\n",
+                name.c_str(), static_cast<long>(h), static_cast<long>(w), static_cast<long>(s), t_init, best,
+                total / runs, runs, gflop, gflop / best, 100.0 * gflop / best / roof, roof, peak_rss_gib());
+    // CPU-time view (robust on a shared machine): GFLOP per CPU-second against the matmul's.
+    const double roof_cpu = matmul_gflop_per_cpu_s();
+    std::printf("     CPU time %.2f s: %.1f GFLOP per CPU-s = %.0f%% of matmul's %.1f GFLOP per CPU-s\n", best_cpu,
+                gflop / best_cpu, 100.0 * gflop / best_cpu / roof_cpu, roof_cpu);
+  }
+}
+
+void bench_save(const std::vector<std::string>& args) {
+  const std::string dir = arg(args, "--dir", "/tmp/flexmap_vggt_bench");
+  torch::manual_seed(0);
+  Aggregator agg(preset("1b"));
+  flexmap::NamedTensors tensors;
+  int64_t bytes = 0;
+  for (const auto& p : agg->named_parameters()) {
+    tensors.emplace_back("aggregator." + p.key(), p.value());
+    bytes += p.value().numel() * 4;
+  }
+  const size_t own = tensors.size();
+  // A few keys of the other heads, as the real model.pt has them (ignored by the prefix).
+  tensors.emplace_back("camera_head.trunk.0.attn.qkv.weight", torch::randn({6144, 2048}));
+  tensors.emplace_back("depth_head.projects.0.weight", torch::randn({256, 2048, 1, 1}));
+  tensors.emplace_back("point_head.scratch.output_conv2.2.weight", torch::randn({4, 32, 1, 1}));
+  std::printf("VGGT-1B aggregator: %zu tensors, %.2f GB fp32, + %zu head tensors\n", own, bytes * 1e-9,
+              tensors.size() - own);
+  for (const std::string ext : {".pt", ".safetensors"}) {
+    const double t0 = now_s();
+    if (ext == ".pt") {
+      flexmap::save_torch_zip(dir + "/model.pt", tensors, /*ordered_dict=*/true);  // as torch.save(state_dict())
+    } else {
+      flexmap::save_state_dict(dir + "/model" + ext, tensors);
+    }
+    std::printf("save %s: %.1f s\n", ext.c_str(), now_s() - t0);
+  }
+  std::printf("peak RSS %.2f GiB\n", peak_rss_gib());
+}
+
+void bench_load(const std::vector<std::string>& args) {
+  const std::string file = arg(args, "--file", "");
+  if (file.empty()) throw flexmap::usage_error("load needs --file PATH");
+  auto options = preset("1b");
+  options.checkpoint(file);
+  double t0 = now_s();
+  Aggregator agg(options);  // construction (no random init) + strict load
+  const double t_total = now_s() - t0;
+  const double rss = peak_rss_gib();
+  t0 = now_s();
+  agg->load_checkpoint(file);  // the load alone, into the existing module
+  std::printf("load %s: construct + strict load %.1f s, peak RSS %.2f GiB; strict load alone %.1f s; "
+              "peak RSS %.2f GiB\n", file.c_str(), t_total, rss, now_s() - t0, peak_rss_gib());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  try {
+    const std::string mode = args.empty() ? "forward" : args[0];
+    if (mode == "forward") {
+      bench_forward(args);
+    } else if (mode == "save") {
+      bench_save(args);
+    } else if (mode == "load") {
+      bench_load(args);
+    } else {
+      throw flexmap::usage_error("usage: bench_vggt forward|save|load [options]");
+    }
+  } catch (const flexmap::Error& e) {
+    std::fprintf(stderr, "bench_vggt: %s\n", e.what());
+    return e.exit_code();
+  }
+  return 0;
+}
