@@ -23,11 +23,17 @@ function(flexmap_use_pch target)
   target_precompile_headers(${target} REUSE_FROM flexmap_pch)
 endfunction()
 
-# flexmap_executable(<target> <sources...>): an app, benchmark or test binary.
+# flexmap_executable(<target> [TORCH] <sources...>): an app, benchmark or test binary. TORCH gives it
+# the shared precompiled <torch/torch.h>; binaries that do not include libtorch go without it, so
+# they compile fast and ccache can reuse them across clones (a PCH user misses whenever the PCH
+# was rebuilt in another folder).
 function(flexmap_executable target)
-  add_executable(${target} ${ARGN})
+  cmake_parse_arguments(ARG "TORCH" "" "" ${ARGN})
+  add_executable(${target} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${target} PRIVATE flexmap flexmap_warnings)
-  flexmap_use_pch(${target})
+  if(ARG_TORCH)
+    flexmap_use_pch(${target})
+  endif()
   if(FLEXMAP_USE_TCMALLOC AND NOT FLEXMAP_SANITIZE)
     # tcmalloc first, and kept even though nothing references it by symbol.
     target_link_libraries(${target} PRIVATE -Wl,--no-as-needed ${FLEXMAP_TCMALLOC} -Wl,--as-needed)

@@ -8,7 +8,7 @@ include(Catch)
 add_library(flexmap_test_main OBJECT main.cpp)
 target_link_libraries(flexmap_test_main PUBLIC Catch2::Catch2)
 
-# flexmap_test(<area> <sources...>)
+# flexmap_test(<area> [TORCH] <sources...>): TORCH for test files that include libtorch.
 function(flexmap_test area)
   set(target test_${area})
   flexmap_executable(${target} ${ARGN} $<TARGET_OBJECTS:flexmap_test_main>)

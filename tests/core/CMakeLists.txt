@@ -1,4 +1,4 @@
-flexmap_test(core
+flexmap_test(core TORCH
   test_error.cpp
   test_config_tree.cpp
   test_config_reader.cpp

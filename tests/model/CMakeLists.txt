@@ -1,4 +1,4 @@
-flexmap_test(model
+flexmap_test(model TORCH
   test_rope.cpp
   test_layers.cpp
   test_attention.cpp
