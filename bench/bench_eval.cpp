@@ -97,13 +97,17 @@ int main(int argc, char** argv) {
   std::printf("generated %lld frames x 50 predictions x 20 GT x 100 points in %.1f s\n", static_cast<long long>(frames),
               seconds_since(t_gen));
   const double val_frames = 6019.0 * 6.0;
-  for (const int64_t t : threads) {
+  // One timed evaluation of the front stream with `t` threads and mIoU on or off.
+  auto timed_eval = [](const ResultFile& g, const ResultFile& p, int64_t t, const char* miou) {
     EvalOptions o;
     o.num_threads(t);
-    o.miou("off");
+    o.miou(miou);
     const auto t0 = std::chrono::steady_clock::now();
-    const EvalResult r = evaluate(gt, pred, {{"front", {"CAM_FRONT"}}}, o, {-30, -30, 30, 30});
-    const double s = seconds_since(t0);
+    EvalResult r = evaluate(g, p, {{"front", {"CAM_FRONT"}}}, o, {-30, -30, 30, 30});
+    return std::make_pair(std::move(r), seconds_since(t0));
+  };
+  for (const int64_t t : threads) {
+    const auto [r, s] = timed_eval(gt, pred, t, "off");
     std::printf("AP   threads %lld: %.2f s, %.0f frames/s, mAP %.4f; nuScenes val 6019 x 6 views: %.1f s\n",
                 static_cast<long long>(t), s, static_cast<double>(frames) / s, r.configs[0].map.value_or(-1),
                 val_frames / (static_cast<double>(frames) / s));
@@ -128,12 +132,7 @@ int main(int argc, char** argv) {
     gt.frames.resize(static_cast<size_t>(std::min(miou_frames, frames)));
     pred.frames.resize(gt.frames.size());
     for (const int64_t t : threads) {
-      EvalOptions o;
-      o.num_threads(t);
-      o.miou("on");
-      const auto t0 = std::chrono::steady_clock::now();
-      const EvalResult r = evaluate(gt, pred, {{"front", {"CAM_FRONT"}}}, o, {-30, -30, 30, 30});
-      const double s = seconds_since(t0);
+      const auto [r, s] = timed_eval(gt, pred, t, "on");
       std::printf("AP+mIoU threads %lld: %zu frames in %.2f s, %.0f frames/s, mIoU %.4f; 6019 x 6 views: %.1f s\n",
                   static_cast<long long>(t), gt.frames.size(), s, static_cast<double>(gt.frames.size()) / s,
                   r.configs[0].miou->mean.value_or(-1), val_frames / (static_cast<double>(gt.frames.size()) / s));
