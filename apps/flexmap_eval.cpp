@@ -1,5 +1,6 @@
 // flexmap_eval: Evaluate a checkpoint or prediction files: per-view Chamfer AP and scene-level mIoU.
-//   flexmap_eval --config C --predictions P --ground-truth G [--configs front,all6] [--vis N]
+//   flexmap_eval --config C --checkpoint CKPT [--configs front,all6] [--vis N]        (a) run a model
+//   flexmap_eval --config C --predictions P --ground-truth G [--configs front,all6] [--vis N]  (b), (c)
 // P may hold view-frame predictions or an external method's ego-frame ones (meta.frame "ego").
 // Writes metrics.json, metrics.md, <config>/metrics.json and vis/ into the work dir (docs/evaluation.md).
 #include <cstdio>
@@ -13,11 +14,16 @@
 
 #include "flexmap/core/app.h"
 #include "flexmap/core/error.h"
+#include "flexmap/core/state_dict.h"
 #include "flexmap/eval/drawing.h"
 #include "flexmap/eval/ego_predictions.h"
 #include "flexmap/eval/evaluator.h"
+#include "flexmap/eval/pictures.h"
 #include "flexmap/eval/report.h"
 #include "flexmap/eval/result_file.h"
+#include "flexmap/model/flexmap.h"
+#include "flexmap/train/checkpoint.h"
+#include "flexmap/train/model_evaluation.h"
 
 namespace {
 
@@ -46,51 +52,57 @@ std::string join_numbers(const std::vector<double>& v) {
   return s;
 }
 
-void write_pictures(const std::string& dir, const ResultFile& gt, const ResultFile& pred, const NamedConfig& config,
-                    int64_t count, const DrawSettings& ds, const std::string& gt_dir) {
-  std::map<std::string, const ResultFrame*> pred_by_key;
-  for (const ResultFrame& f : pred.frames) pred_by_key[frame_key(f.sample, f.view)] = &f;
-  const auto samples = config_samples(gt, config);
-  const std::string out = dir + "/vis/" + config.first;
-  std::set<std::string> scenes;
-  for (size_t i = 0; i < samples.size() && static_cast<int64_t>(i) < count; ++i) {
-    for (const ResultFrame* g : samples[i]) {
-      const ResultFrame* p = pred_by_key.at(frame_key(g->sample, g->view));
-      const std::string stem = out + "/" + g->sample + "_" + g->view;
-      write_png(stem + "_bev.png", draw_bev_view(*g, p, ds));
-      if (g->camera) {
-        cv::Mat image;
-        if (!g->image.empty()) {
-          const std::filesystem::path path = std::filesystem::path(gt_dir) / g->image;
-          image = cv::imread(path.string(), cv::IMREAD_COLOR);
-          if (image.empty()) spdlog::warn("{}: cannot read image {}; drawing on a blank canvas", stem, path.string());
-        }
-        write_png(stem + "_cam.png", draw_camera_view(*g, p, image, ds));
-      }
+// --configs (default eval.camera_configs), each checked against data.camera_configs.
+std::vector<std::string> config_names(const AppContext& ctx) {
+  const ExperimentOptions& opts = ctx.config->options;
+  std::vector<std::string> names = opts.eval().camera_configs();
+  if (const auto c = ctx.cli.value("configs")) names = split_list(*c);
+  if (names.empty()) throw usage_error("--configs: no camera configuration named");
+  for (const std::string& n : names) {
+    if (opts.data().camera_configs().count(n) == 0) {
+      std::vector<std::string> known;
+      for (const auto& kv : opts.data().camera_configs()) known.push_back(kv.first);
+      throw usage_error("--configs: unknown camera configuration '" + n + "' (defined: " + join(known) + ")");
     }
-    scenes.insert(samples[i].front()->scene);
   }
-  for (const std::string& scene : scenes) {
-    std::vector<std::vector<const ResultFrame*>> gs, ps;
-    bool posed = true;
-    for (const auto& views : samples) {
-      if (views.front()->scene != scene) continue;
-      std::vector<const ResultFrame*> p;
-      for (const ResultFrame* g : views) {
-        posed = posed && g->camera && g->ego_pose;
-        p.push_back(pred_by_key.at(frame_key(g->sample, g->view)));
-      }
-      gs.push_back(views);
-      ps.push_back(std::move(p));
+  return names;
+}
+
+// --vis N overrides eval.vis.
+void apply_vis(const CommandLine& cli, EvalOptions& eval) {
+  if (const auto v = cli.value("vis")) {
+    try {
+      size_t pos = 0;
+      const long long n = std::stoll(*v, &pos);
+      if (pos != v->size() || n < 0) throw std::invalid_argument("");
+      eval.vis(n);
+    } catch (const std::exception&) {
+      throw usage_error("--vis: expected a non-negative integer, got '" + *v + "'");
     }
-    const std::string name = scene.empty() ? "all" : scene;
-    if (!posed) {
-      spdlog::warn("scene {}: no scene map (it needs \"camera\" and \"ego_pose\" on every ground-truth frame)", name);
-      continue;
-    }
-    write_png(out + "/scene_" + name + ".png", draw_scene_map(gs, ps, ds));
   }
-  spdlog::info("pictures of {}: {}", config.first, out);
+}
+
+// Mode (a): run the model of a checkpoint (folder or model.pt) built from the config.
+int run_checkpoint(AppContext& ctx, const std::string& checkpoint) {
+  ExperimentOptions opts = ctx.config->options;
+  EvalOptions eval = opts.eval();
+  apply_vis(ctx.cli, eval);
+  opts.eval(eval);
+  train::ModelEvalOptions eo;
+  eo.configs = config_names(ctx);
+  eo.num_frames = eval.num_frames();
+  eo.num_samples = eval.num_samples();
+  eo.settings = {{"config", ctx.cli.config_file() + " (resolved: " + ctx.work_dir + "/config.yaml)"},
+                 {"checkpoint", checkpoint}};
+  model::FlexMap net(opts.model());
+  net->to(torch::Device(opts.run().device()));
+  const std::string file = train::model_file(checkpoint);
+  LoadOptions lo;
+  lo.strict = true;
+  load_state_dict(*net, file, lo);
+  spdlog::info("model weights from {}", file);
+  train::evaluate_model(net, opts, eo, ctx.work_dir);
+  return 0;
 }
 
 int run_eval(AppContext& ctx) {
@@ -103,37 +115,16 @@ int run_eval(AppContext& ctx) {
   if (checkpoint && (pred_path || gt_path)) {
     throw usage_error("--checkpoint and --predictions/--ground-truth are exclusive (see flexmap_eval --help)");
   }
-  if (checkpoint) {
-    throw runtime_error("--checkpoint " + *checkpoint,
-                        "evaluating a checkpoint is not available yet: it needs the FlexMap model (fusion, enhancer, "
-                        "decoder in flexmap/model) and the dataset loader (flexmap/data); prediction files can be "
-                        "scored with --predictions FILE --ground-truth FILE");
-  }
+  if (checkpoint) return run_checkpoint(ctx, *checkpoint);
   if (!pred_path || !gt_path) {
     throw usage_error("give --predictions FILE and --ground-truth FILE (or --checkpoint FILE) (see flexmap_eval --help)");
   }
-  if (const auto v = cli.value("vis")) {
-    try {
-      size_t pos = 0;
-      const long long n = std::stoll(*v, &pos);
-      if (pos != v->size() || n < 0) throw std::invalid_argument("");
-      eval.vis(n);
-    } catch (const std::exception&) {
-      throw usage_error("--vis: expected a non-negative integer, got '" + *v + "'");
-    }
-  }
-  std::vector<std::string> names = eval.camera_configs();
-  if (const auto c = cli.value("configs")) names = split_list(*c);
-  if (names.empty()) throw usage_error("--configs: no camera configuration named");
+  apply_vis(cli, eval);
+  const std::vector<std::string> names = config_names(ctx);
   std::vector<NamedConfig> configs;
   std::set<std::string> streams;
   for (const std::string& n : names) {
     const auto it = opts.data().camera_configs().find(n);
-    if (it == opts.data().camera_configs().end()) {
-      std::vector<std::string> known;
-      for (const auto& kv : opts.data().camera_configs()) known.push_back(kv.first);
-      throw usage_error("--configs: unknown camera configuration '" + n + "' (defined: " + join(known) + ")");
-    }
     configs.emplace_back(n, it->second);
     streams.insert(it->second.begin(), it->second.end());
   }
@@ -173,7 +164,7 @@ int run_eval(AppContext& ctx) {
     ds.bev_range = opts.data().gt().bev_range();
     ds.score_threshold = eval.score_threshold();
     const std::string gt_dir = std::filesystem::path(*gt_path).parent_path().string();
-    for (const NamedConfig& c : configs) write_pictures(ctx.work_dir, gt, pred, c, eval.vis(), ds, gt_dir);
+    for (const NamedConfig& c : configs) write_config_pictures(ctx.work_dir, gt, pred, c, eval.vis(), ds, gt_dir);
   }
   return 0;
 }
@@ -184,7 +175,7 @@ int main(int argc, char** argv) {
   flexmap::AppSpec spec{"flexmap_eval",
                         "Evaluate a checkpoint or prediction files: per-view Chamfer AP and scene-level mIoU.",
                         /*uses_config=*/true, {}};
-  spec.options = {{"checkpoint", "FILE", "model checkpoint to run (not available yet)", false},
+  spec.options = {{"checkpoint", "PATH", "checkpoint folder or model.pt to run on the validation split (mode a)", false},
                   {"predictions", "FILE", "predictions JSON (DESIGN.md 4.1; view or ego frame) to score", false},
                   {"ground-truth", "FILE", "ground-truth JSON to score against", false},
                   {"configs", "LIST", "camera configurations to evaluate, comma separated (default eval.camera_configs)", false},

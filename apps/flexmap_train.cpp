@@ -1,11 +1,82 @@
-// flexmap_train: Train FlexMap (multi-config dynamic batching, checkpoints, --resume).
+// flexmap_train: Train FlexMap (multi-config dynamic batching, checkpoints, --resume), then
+// evaluate the final model on the validation split (eval.camera_configs) and plot the loss curve.
+//   flexmap_train --config configs/smoke.yaml [--resume | --load-from FILE] [--max-iters N] [--no-eval]
+#include <cstdio>
+#include <filesystem>
+
+#include <spdlog/spdlog.h>
+
 #include "flexmap/core/app.h"
+#include "flexmap/core/error.h"
+#include "flexmap/train/loss_curve.h"
+#include "flexmap/train/model_evaluation.h"
+#include "flexmap/train/trainer.h"
+
+namespace {
+
+using namespace flexmap;
+
+int64_t parse_count(const std::string& option, const std::string& text) {
+  try {
+    size_t pos = 0;
+    const long long n = std::stoll(text, &pos);
+    if (pos != text.size() || n < 1) throw std::invalid_argument("");
+    return n;
+  } catch (const std::exception&) {
+    throw usage_error("--" + option + ": expected a positive integer, got '" + text + "'");
+  }
+}
+
+int run_train(AppContext& ctx) {
+  const ExperimentOptions& opts = ctx.config->options;
+  const auto& cli = ctx.cli;
+  if (cli.flag("resume") && cli.value("load-from")) throw usage_error("--resume and --load-from are exclusive");
+  train::Trainer trainer(opts, ctx.work_dir, resolved_config_yaml(opts));
+  if (cli.flag("resume") && !trainer.resume()) {
+    throw usage_error("--resume: no checkpoint in " + trainer.checkpoints_dir());
+  }
+  if (const auto path = cli.value("load-from")) trainer.load_from(*path);
+  const int64_t until = cli.value("max-iters") ? parse_count("max-iters", *cli.value("max-iters")) : 0;
+  const bool evaluate = !cli.flag("no-eval");
+  std::string metrics;
+  trainer.eval_hook = [&](int64_t step, const std::string& folder) {
+    if (!evaluate) return;
+    train::ModelEvalOptions eo;
+    eo.configs = opts.eval().camera_configs();
+    eo.num_frames = opts.eval().num_frames();
+    eo.num_samples = opts.eval().num_samples();
+    eo.settings = {{"config", cli.config_file() + " (resolved: " + ctx.work_dir + "/config.yaml)"},
+                   {"checkpoint", folder},
+                   {"step", std::to_string(step)}};
+    const std::string dir = ctx.work_dir + "/eval/iter_" + std::to_string(step);
+    train::evaluate_model(trainer.model(), opts, eo, dir);
+    metrics = dir;
+  };
+  const auto folder = trainer.run(until);
+  const std::string log = ctx.work_dir + "/train_log.jsonl";
+  const std::string curve = ctx.work_dir + "/loss_curve.png";
+  if (std::filesystem::exists(log)) {
+    train::write_loss_curve(curve, train::read_loss_log(log), "FlexMap training loss (" + opts.run().name() + ")");
+  }
+  std::printf("\nflexmap_train finished at step %lld\n  checkpoint: %s\n  log:        %s\n  loss curve: %s\n",
+              static_cast<long long>(trainer.step()), folder.c_str(), log.c_str(), curve.c_str());
+  if (!metrics.empty()) {
+    std::printf("  report:     %s/metrics.md\n  metrics:    %s/metrics.json\n  pictures:   %s/vis/\n", metrics.c_str(),
+                metrics.c_str(), metrics.c_str());
+  }
+  std::fflush(stdout);
+  return 0;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   flexmap::AppSpec spec{"flexmap_train",
-                        "Train FlexMap (multi-config dynamic batching, checkpoints, --resume).",
+                        "Train FlexMap (multi-config dynamic batching, checkpoints, --resume), then evaluate it.",
                         /*uses_config=*/true, {}};
   spec.options = {{"resume", "", "continue from the latest checkpoint in the work dir", false},
-                  {"load-from", "FILE", "initialise the weights from a checkpoint (weights only)", false}};
-  return flexmap::run_unavailable_app(spec, argc, argv, "training, issue 7");
+                  {"load-from", "FILE", "initialise the weights from a checkpoint folder or model file (weights only)", false},
+                  {"max-iters", "N", "stop after step N (a shorter run of the same schedule)", false},
+                  {"no-eval", "", "skip the evaluation hook (periodic and final)", false}};
+  return flexmap::run_app(spec, argc, argv, run_train);
 }

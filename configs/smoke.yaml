@@ -1,23 +1,32 @@
 # The main job: the tiny preset trained on the on-the-fly synthetic world on 2 CPU cores over
-# mixed camera configurations, then evaluated and exported (README, first command).
+# mixed camera configurations (every configuration of DESIGN.md section 3, T in {1, 2}), then
+# evaluated per view on 200 held-out validation samples (other seeds) for front, back,
+# front_back and all6 (README, first command). About 30 minutes on an idle 2-core machine.
 _base_: [_base_/model/flexmap_tiny.yaml, _base_/data/synthetic.yaml, _base_/train/paper.yaml]
 run:
   name: smoke
   seed: 0
   num_threads: 2
+data:
+  synthetic:
+    num_val_samples: 200
 train:
-  max_iters: 2000
-  frames_per_batch: 12
+  max_iters: 1200
+  frames_per_batch: 8
+  camera_configs: [front, back, front_back, all6, front3, back3, sides, four]
   num_frames: [1, 2]
-  log_interval: 10
-  checkpoint_interval: 250
+  log_interval: 20
+  checkpoint_interval: 200
   eval_interval: 0
   num_workers: 1
   optimizer:
-    warmup_iters: 100
-    reference_batch: 0
+    lr: 8.0e-4              # a from-scratch tiny model with small batches: higher than the paper's 2e-4
+    warmup_iters: 60
+    min_lr: 1.0e-5
+    reference_batch: 0      # no batch scaling: the lr is stated for these 8 frames
 eval:
   top_k: 30
   vis: 4
+  camera_configs: [front, back, front_back, all6]
 export:
   camera_config: all6

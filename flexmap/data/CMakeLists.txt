@@ -8,6 +8,7 @@ flexmap_area(data
     synthetic/synthetic_dataset.cpp
     synthetic/sample_drawing.cpp
     synthetic/nuscenes_writer.cpp
+    batch_sampler.cpp
   DEPS
     flexmap_geometry opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json
 )

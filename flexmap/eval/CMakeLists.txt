@@ -10,6 +10,7 @@ flexmap_area(evaluation
     miou.cpp
     report.cpp
     drawing.cpp
+    pictures.cpp
   DEPS
     flexmap_geometry nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs Threads::Threads
 )

@@ -15,6 +15,10 @@ struct EvalOptions {
   TORCH_ARG(std::vector<double>, thresholds) = {0.5, 1.0, 1.5};  // Chamfer thresholds, m
   TORCH_ARG(int64_t, num_points) = 100;        // resampling of predictions and GT
   TORCH_ARG(int64_t, top_k) = 50;              // predictions kept per view
+  // Model evaluation (--checkpoint, end of training): T of the temporal context (the latest frame
+  // plus T-1 preceding ones) and the first N validation samples (0 = the whole split).
+  TORCH_ARG(int64_t, num_frames) = 1;
+  TORCH_ARG(int64_t, num_samples) = 0;
   TORCH_ARG(std::vector<std::string>, camera_configs) = {"front", "back", "front_back", "all6"};
   TORCH_ARG(std::vector<int64_t>, canvas) = {200, 400};  // mIoU raster [H, W]
   TORCH_ARG(double, line_width) = 2.0;         // mIoU line width, m
@@ -30,8 +34,10 @@ struct EvalOptions {
 
  public:
   template <class V> void visit(V& v) {
-    FLEXMAP_FIELDS(v, classes, thresholds, num_points, top_k, camera_configs, canvas, line_width,
-                   num_threads, vis, miou, miou_range, score_threshold)
+    FLEXMAP_FIELDS(v, classes, thresholds, num_points, top_k, num_frames, num_samples, camera_configs, canvas,
+                   line_width, num_threads, vis, miou, miou_range, score_threshold)
+    v.check(num_frames() >= 1, "num_frames", "must be >= 1");
+    v.check(num_samples() >= 0, "num_samples", "must be >= 0 (0 = all)");
     v.check(!classes().empty(), "classes", "must name at least one class");
     v.check(!thresholds().empty(), "thresholds", "must list at least one threshold");
     for (const double t : thresholds()) v.check(t > 0, "thresholds", "every threshold must be > 0");

@@ -9,6 +9,16 @@ flexmap_area(model TORCH
     vggt/patch_embed.cpp
     vggt/activation_checkpoint.cpp
     vggt/aggregator.cpp
+    window_partition.cpp
+    enhancer.cpp
+    deformable_attention.cpp
+    decoder_layer.cpp
+    prediction_heads.cpp
+    decoder.cpp
+    dpt_pos_embed.cpp
+    dpt_blocks.cpp
+    pyramid_fusion.cpp
+    flexmap.cpp
   DEPS
     flexmap_core
 )

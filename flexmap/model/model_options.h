@@ -3,6 +3,7 @@
 // spatial-temporal enhancer and camera-aware decoder (DESIGN.md 1.1-1.4). Paper sizes:
 // configs/_base_/model/flexmap_paper.yaml; CPU preset: configs/_base_/model/flexmap_tiny.yaml.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <torch/arg.h>
@@ -20,10 +21,14 @@ struct FusionOptions {
   TORCH_ARG(int64_t, down_ratio) = 7;        // output H' = ph*14/down_ratio (7: stride 7 = 2*ph)
   TORCH_ARG(std::string, init_from) = "";    // VGGT checkpoint whose depth_head.* initialises it
   TORCH_ARG(std::string, init_prefix) = "depth_head.";
+  // false (official): refinenet1 upsamples x2, output_conv1 runs at 8*ph x 8*pw, then the map is
+  // resized to the output size. true (CPU presets): refinenet1's output is resized straight to the
+  // output size and output_conv1 runs there — same weights, about 16x fewer FLOPs at stride 7.
+  TORCH_ARG(bool, conv_at_output_size) = false;
 
  public:
   template <class V> void visit(V& v) {
-    FLEXMAP_FIELDS(v, features, out_channels, down_ratio, init_from, init_prefix)
+    FLEXMAP_FIELDS(v, features, out_channels, down_ratio, init_from, init_prefix, conv_at_output_size)
     v.check(features() >= 1, "features", "must be >= 1");
     v.check(down_ratio() >= 1 && 14 % down_ratio() == 0, "down_ratio", "must divide the patch size 14");
   }
@@ -64,11 +69,17 @@ struct DecoderOptions {
   TORCH_ARG(double, tau_min) = 0.5;
   TORCH_ARG(double, tau_max) = 2.0;
   TORCH_ARG(double, cls_prior) = 0.01;          // classification bias init: -log((1-p)/p)
+  // "full" (DESIGN.md 1.4): self-attention over all N*P queries of a view. "decoupled"
+  // (MapTRv2): across instances per point index, then within each instance — O(N P (N + P))
+  // instead of O((N P)^2); the CPU presets use it.
+  TORCH_ARG(std::string, self_attention) = "full";
 
  public:
   template <class V> void visit(V& v) {
     FLEXMAP_FIELDS(v, camera_aware, num_layers, num_instances, num_points, num_classes, num_heads,
-                   num_sampling_points, ffn_dims, dropout, tau_min, tau_max, cls_prior)
+                   num_sampling_points, ffn_dims, dropout, tau_min, tau_max, cls_prior, self_attention)
+    v.check(self_attention() == "full" || self_attention() == "decoupled", "self_attention",
+            "must be full or decoupled");
     v.check(num_layers() >= 1, "num_layers", "must be >= 1");
     v.check(num_instances() >= 1, "num_instances", "must be >= 1");
     v.check(num_points() >= 2, "num_points", "must be >= 2");

@@ -8,6 +8,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "support/fixtures.h"
 
 namespace {
@@ -95,13 +97,50 @@ TEST_CASE("check-config validates and writes the resolved config and log", "[app
 
 TEST_CASE("capabilities that have not landed say so and exit 1", "[apps]") {
   const std::string wd = flexmap::testing::temp_dir("app_na");
-  for (const std::string args : {"flexmap_train", "flexmap_export", "flexmap_eval --checkpoint x.pt"}) {
-    const auto app = args.substr(0, args.find(' '));
-    const auto r = run(app, "--config configs/smoke.yaml --work-dir " + wd + args.substr(app.size()));
-    INFO(args << ": " << r.output);
-    CHECK(r.code == 1);
-    CHECK_THAT(last_line(r.output), Catch::Contains("is not available yet"));
+  const auto r = run("flexmap_export", "--config configs/smoke.yaml --work-dir " + wd);
+  INFO(r.output);
+  CHECK(r.code == 1);
+  CHECK_THAT(last_line(r.output), Catch::Contains("is not available yet"));
+}
+
+TEST_CASE("a missing checkpoint is a runtime error naming the file", "[apps]") {
+  const std::string wd = flexmap::testing::temp_dir("app_ckpt");
+  auto r = run("flexmap_eval", "--config configs/smoke.yaml --checkpoint " + wd + "/nope.pt --work-dir " + wd);
+  INFO(r.output);
+  CHECK(r.code == 1);
+  CHECK_THAT(last_line(r.output), Catch::Contains("nope.pt"));
+  r = run("flexmap_train", "--config configs/smoke.yaml --resume --work-dir " + wd);
+  CHECK(r.code == 2);
+  CHECK_THAT(last_line(r.output), Catch::Contains("--resume: no checkpoint"));
+}
+
+TEST_CASE("the main job path trains, checkpoints, evaluates and plots in a short run", "[apps][main_job]") {
+  // The CI version of scripts/run_main.sh: the same config and apps, a few steps, a few samples.
+  const std::string wd = flexmap::testing::temp_dir("app_main");
+  const std::string args = "--config configs/smoke.yaml --set train.max_iters=4 --set train.log_interval=2 "
+                           "--set train.checkpoint_interval=2 --set eval.num_samples=3 --set eval.vis=1 "
+                           "--set eval.camera_configs=[front,all6] --work-dir " + wd;
+  const auto r = run("flexmap_train", args);
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  CHECK_THAT(r.output, Catch::Contains("report:"));
+  for (const char* f : {"/checkpoints/iter_2/model.pt", "/checkpoints/iter_4/optimizer.pt", "/train_log.jsonl",
+                        "/loss_curve.png", "/eval/iter_4/metrics.json", "/eval/iter_4/front/predictions.json",
+                        "/eval/iter_4/all6/ground_truth.json", "/eval/iter_4/vis/all6/scene_0.png"}) {
+    INFO(f);
+    CHECK(std::filesystem::exists(wd + f));
   }
+  // Mode (a) of flexmap_eval on the checkpoint just written reproduces the trainer's metrics file.
+  const auto e = run("flexmap_eval", "--config configs/smoke.yaml --checkpoint " + wd +
+                                         "/checkpoints/iter_4 --configs front,all6 --set eval.num_samples=3 --work-dir " +
+                                         wd + "/eval_a");
+  INFO(e.output);
+  REQUIRE(e.code == 0);
+  const auto read = [](const std::string& path) {
+    std::ifstream in(path);
+    return nlohmann::json::parse(in);
+  };
+  CHECK(read(wd + "/eval_a/metrics.json")["configs"] == read(wd + "/eval/iter_4/metrics.json")["configs"]);
 }
 
 TEST_CASE("flexmap_eval without an input is a usage error", "[apps]") {

@@ -9,4 +9,5 @@ flexmap_test(data
   test_round_trip.cpp
   test_nuscenes_writer.cpp
   test_synthetic_options.cpp
+  test_batch_sampler.cpp
 )

@@ -6,4 +6,12 @@ flexmap_test(model TORCH
   test_patch_embed.cpp
   test_activation_checkpoint.cpp
   test_aggregator.cpp
+  test_window_partition.cpp
+  test_enhancer.cpp
+  test_deformable_attention.cpp
+  test_decoder_layer.cpp
+  test_prediction_heads.cpp
+  test_decoder.cpp
+  test_pyramid_fusion.cpp
+  test_flexmap.cpp
 )

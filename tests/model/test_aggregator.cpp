@@ -9,17 +9,7 @@
 using namespace flexmap::model::vggt;
 using flexmap::NamedTensors;
 
-namespace {
-
-torch::Tensor find(const NamedTensors& tensors, const std::string& key) {
-  for (const auto& [k, t] : tensors) {
-    if (k == key) return t;
-  }
-  FAIL("key " << key << " not in fixture");
-  return {};
-}
-
-}  // namespace
+using flexmap::testing::find_tensor;
 
 TEST_CASE("aggregator reproduces the official VGGT golden fixture", "[model][aggregator][golden]") {
   const std::string dir = flexmap::testing::vggt_fixture_dir();
@@ -32,14 +22,14 @@ TEST_CASE("aggregator reproduces the official VGGT golden fixture", "[model][agg
   options.checkpoint(dir + "/checkpoint.pt");
   Aggregator agg(options);  // strict load of every aggregator.* key
 
-  const auto images = find(flexmap::read_state_dict(dir + "/inputs.pt"), "images");
+  const auto images = find_tensor(flexmap::read_state_dict(dir + "/inputs.pt"), "images");
   REQUIRE(images.sizes() == torch::IntArrayRef({cfg["B"].get<int64_t>(), cfg["S"].get<int64_t>(), 3,
                                                 cfg["H"].get<int64_t>(), cfg["W"].get<int64_t>()}));
   const auto expected = flexmap::read_state_dict(dir + "/expected.pt");
   const auto out = agg(images);
-  CHECK(out.patch_start_idx == find(expected, "patch_start_idx").item<int64_t>());
+  CHECK(out.patch_start_idx == find_tensor(expected, "patch_start_idx").item<int64_t>());
   for (int64_t i = 0; i < options.depth(); ++i) {
-    const auto ref = find(expected, "layer_" + std::to_string(i));
+    const auto ref = find_tensor(expected, "layer_" + std::to_string(i));
     const auto& got = out.layer(i);
     REQUIRE(got.sizes() == ref.sizes());
     const double max_abs = (got - ref).abs().max().item<double>();

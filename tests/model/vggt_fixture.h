@@ -8,6 +8,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <catch2/catch.hpp>
+
+#include "flexmap/core/state_dict.h"
+#include "flexmap/model/model_options.h"
 #include "flexmap/model/vggt/aggregator_options.h"
 #include "support/fixtures.h"
 
@@ -44,6 +48,25 @@ inline model::vggt::AggregatorOptions options_from_fixture_config(const nlohmann
   for (int64_t i = 0; i < o.depth(); ++i) all.push_back(i);
   o.out_layers(all);
   return o;
+}
+
+// FusionOptions from the fixture's `dpt` entry (its `layers` are the aggregator steps fused).
+inline model::FusionOptions fusion_options_from_fixture_config(const nlohmann::json& cfg) {
+  const auto& dpt = cfg.at("dpt");
+  model::FusionOptions o;
+  o.features(dpt.at("features").get<int64_t>());
+  o.out_channels(dpt.at("out_channels").get<std::vector<int64_t>>());
+  o.down_ratio(dpt.at("down_ratio").get<int64_t>());
+  return o;
+}
+
+// The tensor stored under `key` (fails the test when absent).
+inline torch::Tensor find_tensor(const NamedTensors& tensors, const std::string& key) {
+  for (const auto& [k, t] : tensors) {
+    if (k == key) return t;
+  }
+  FAIL("key " << key << " not in fixture");
+  return {};
 }
 
 // A small random aggregator configuration (CPU-fast).

@@ -1,0 +1,54 @@
+#include "flexmap/data/batch_sampler.h"
+
+#include "flexmap/core/error.h"
+#include "flexmap/data/synthetic/random.h"
+
+namespace flexmap::data {
+
+DynamicBatchSampler::DynamicBatchSampler(const CameraConfigMap& configs, const SamplerOptions& o,
+                                         int64_t dataset_size, int64_t frames_per_scene)
+    : options_(o), dataset_size_(dataset_size), frames_per_scene_(frames_per_scene) {
+  if (dataset_size < 1) throw config_error("", "data", "the training set is empty");
+  if (frames_per_scene < 1) throw config_error("", "data", "frames per scene must be >= 1");
+  for (const auto& name : o.camera_configs) {
+    const auto it = configs.find(name);
+    if (it == configs.end()) {
+      std::string known;
+      for (const auto& kv : configs) known += (known.empty() ? "" : ", ") + kv.first;
+      throw config_error("", "train.camera_configs", "unknown camera configuration '" + name + "' (known: " + known + ")");
+    }
+    for (const auto t : o.num_frames) {
+      const int64_t s = static_cast<int64_t>(it->second.size()) * t;
+      if (t > frames_per_scene) continue;
+      if (s <= o.frames_per_batch && s <= o.max_frames_per_sequence) choices_.push_back({name, it->second, t});
+    }
+  }
+  if (choices_.empty()) {
+    throw config_error("", "train.frames_per_batch",
+                       "no (camera configuration, T) pair fits " + std::to_string(o.frames_per_batch) + " frames per batch");
+  }
+}
+
+BatchPlan DynamicBatchSampler::plan(int64_t step) const {
+  synthetic::Rng rng(synthetic::mix_seed({options_.seed, 0x5A4D504Cull, static_cast<uint64_t>(step)}));
+  const auto& c = choices_[static_cast<size_t>(rng.integer(0, static_cast<int64_t>(choices_.size()) - 1))];
+  BatchPlan p;
+  p.step = step;
+  p.camera_config = c.name;
+  p.cameras = c.cameras;
+  p.num_frames = c.num_frames;
+  const int64_t b = options_.frames_per_batch / p.frames_per_sequence();
+  // Latest frames with T-1 predecessors in their scene.
+  for (int64_t i = 0; i < b; ++i) {
+    int64_t index = 0;
+    for (int attempt = 0;; ++attempt) {
+      index = rng.integer(0, dataset_size_ - 1);
+      if (index % frames_per_scene_ >= c.num_frames - 1) break;
+      if (attempt > 1000) throw runtime_error("batch sampler", "no sequence of " + std::to_string(c.num_frames) + " frames");
+    }
+    p.samples.push_back(index);
+  }
+  return p;
+}
+
+}  // namespace flexmap::data

@@ -1,0 +1,57 @@
+#pragma once
+// Dynamic batch sampling (DESIGN.md 1.5): every step holds a fixed number of frames; the camera
+// configuration and the number of timesteps T are drawn per step, and the step holds
+// B = floor(frames_per_batch / S) sequences of S = V x T frames, all with the same
+// (configuration, T). Each step's plan is a pure function of (seed, step), so resuming at step k
+// continues exactly where an uninterrupted run would be, with no sampler state to save.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "flexmap/data/data_options.h"
+
+namespace flexmap::data {
+
+struct BatchPlan {
+  int64_t step = 0;
+  std::string camera_config;          // name, e.g. "front_back"
+  std::vector<std::string> cameras;   // its V streams, in configuration order
+  int64_t num_frames = 1;             // T
+  std::vector<int64_t> samples;       // B dataset indices: each sequence's latest frame
+  int64_t num_views() const { return static_cast<int64_t>(cameras.size()); }
+  int64_t frames_per_sequence() const { return num_views() * num_frames; }  // S
+};
+
+struct SamplerOptions {
+  std::vector<std::string> camera_configs;  // names in `configs`
+  std::vector<int64_t> num_frames;          // choices of T
+  int64_t frames_per_batch = 48;
+  int64_t max_frames_per_sequence = 24;     // S never exceeds this (DESIGN: S in 2..24)
+  uint64_t seed = 0;
+};
+
+class DynamicBatchSampler {
+ public:
+  // dataset_size samples in scenes of frames_per_scene consecutive indices (a sequence of T
+  // frames uses indices i-T+1 .. i of one scene). Throws flexmap::Error (config) for an unknown
+  // configuration name or when no (configuration, T) pair fits frames_per_batch.
+  DynamicBatchSampler(const CameraConfigMap& configs, const SamplerOptions& options, int64_t dataset_size,
+                      int64_t frames_per_scene);
+
+  BatchPlan plan(int64_t step) const;
+
+  struct Choice {
+    std::string name;
+    std::vector<std::string> cameras;
+    int64_t num_frames = 1;
+  };
+  // The (configuration, T) pairs drawn from, uniformly.
+  const std::vector<Choice>& choices() const { return choices_; }
+
+ private:
+  std::vector<Choice> choices_;
+  SamplerOptions options_;
+  int64_t dataset_size_, frames_per_scene_;
+};
+
+}  // namespace flexmap::data

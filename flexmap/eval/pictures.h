@@ -1,0 +1,19 @@
+#pragma once
+// The pictures of one evaluated camera configuration (docs/evaluation.md): per view of the first
+// `count` samples a BEV drawing (GT vs predictions) and, when the GT frame has a camera, the image
+// with the predictions projected; per scene an assembled map (needs "camera" and "ego_pose" on
+// every GT frame). PNGs under <dir>/vis/<config>/.
+#include <cstdint>
+#include <string>
+
+#include "flexmap/eval/drawing.h"
+#include "flexmap/eval/evaluator.h"
+#include "flexmap/eval/result_file.h"
+
+namespace flexmap::eval {
+
+// gt_dir: the folder image paths of GT frames are relative to.
+void write_config_pictures(const std::string& dir, const ResultFile& gt, const ResultFile& pred, const NamedConfig& config,
+                           int64_t count, const DrawSettings& ds, const std::string& gt_dir);
+
+}  // namespace flexmap::eval

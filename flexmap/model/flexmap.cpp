@@ -1,0 +1,93 @@
+#include "flexmap/model/flexmap.h"
+
+#include <chrono>
+
+#include "flexmap/core/error.h"
+
+namespace flexmap::model {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point& start) {
+  const auto now = Clock::now();
+  const double s = std::chrono::duration<double>(now - start).count();
+  start = now;
+  return s;
+}
+
+void check_inputs(const torch::Tensor& images, const torch::Tensor& stream_ids, const torch::Tensor& time_ids,
+                  int64_t patch_size) {
+  if (images.dim() != 5 || images.size(2) != 3) {
+    throw input_error("FlexMap", "images must be [B, S, 3, H, W], got " + c10::str(images.sizes()));
+  }
+  if (images.size(0) < 1 || images.size(1) < 1) throw input_error("FlexMap", "empty batch " + c10::str(images.sizes()));
+  if (images.size(3) % patch_size != 0 || images.size(4) % patch_size != 0) {
+    throw input_error("FlexMap", "image size " + std::to_string(images.size(3)) + "x" + std::to_string(images.size(4)) +
+                                     " is not a multiple of the patch size " + std::to_string(patch_size));
+  }
+  const int64_t s = images.size(1);
+  for (const auto* ids : {&stream_ids, &time_ids}) {
+    if (ids->dim() != 1 || ids->size(0) != s || ids->scalar_type() != torch::kInt64) {
+      throw input_error("FlexMap", std::string(ids == &stream_ids ? "stream_ids" : "time_ids") +
+                                       " must be int64 [S] with S = " + std::to_string(s) + ", got " +
+                                       c10::str(ids->sizes()) + " " + c10::toString(ids->scalar_type()));
+    }
+  }
+}
+
+}  // namespace
+
+FlexMapImpl::FlexMapImpl(const ModelOptions& o) : options(o) {
+  const auto& g = o.geometry();
+  aggregator = register_module("aggregator", vggt::Aggregator(g));
+  fusion = register_module("fusion", PyramidFusion(o.fusion(), 2 * g.embed_dim(), g.patch_size()));
+  if (o.enhancer().enabled()) enhancer = register_module("enhancer", SpatialTemporalEnhancer(o.enhancer(), o.fusion().features()));
+  decoder = register_module("decoder", CameraAwareDecoder(o.decoder(), o.fusion().features(), 2 * g.embed_dim()));
+}
+
+FlexMapOutput FlexMapImpl::forward(const torch::Tensor& images, const torch::Tensor& stream_ids,
+                                   const torch::Tensor& time_ids) {
+  return forward_timed(images, stream_ids, time_ids, nullptr);
+}
+
+FlexMapOutput FlexMapImpl::forward_timed(const torch::Tensor& images, const torch::Tensor& stream_ids,
+                                         const torch::Tensor& time_ids, StageTimes* times) {
+  check_inputs(images, stream_ids, time_ids, options.geometry().patch_size());
+  auto clock = Clock::now();
+  const auto tokens = aggregator(images);  // options.geometry.out_layers, each [B, S, P, 2C0]
+  if (times) times->geometry += seconds_since(clock);
+  auto features = fusion(tokens.layers, tokens.patch_start_idx, images.size(3), images.size(4));  // [B, S, C, H', W']
+  if (times) times->fusion += seconds_since(clock);
+  if (enhancer) {
+    features = enhancer(features, stream_ids.to(features.device()), time_ids.to(features.device()));
+    if (times) times->enhancer += seconds_since(clock);
+  }
+  auto decoded = decoder(features, tokens.camera_tokens);  // camera tokens [B, S, 2C0]
+  if (times) times->decoder += seconds_since(clock);
+  return {decoded.logits, decoded.points};
+}
+
+std::vector<torch::Tensor> FlexMapImpl::trainable_parameters() const {
+  std::vector<torch::Tensor> out;
+  for (const auto& p : parameters()) {
+    if (p.requires_grad()) out.push_back(p);
+  }
+  return out;
+}
+
+std::vector<torch::Tensor> FlexMapImpl::frozen_parameters() const {
+  std::vector<torch::Tensor> out;
+  for (const auto& p : parameters()) {
+    if (!p.requires_grad()) out.push_back(p);
+  }
+  return out;
+}
+
+FrameIds time_major_ids(int64_t num_views, int64_t num_frames) {
+  if (num_views < 1 || num_frames < 1) throw runtime_error("time_major_ids", "needs V >= 1 and T >= 1");
+  const auto s = torch::arange(num_views * num_frames, torch::kInt64);
+  return {s.remainder(num_views), s.div(num_views, "floor")};
+}
+
+}  // namespace flexmap::model

@@ -1,0 +1,19 @@
+# The training library (DESIGN.md 1.5): targets, matcher, losses, optimiser and schedule. The area is
+# named `training` because the target name flexmap_train belongs to the app.
+flexmap_area(training TORCH
+  SOURCES
+    targets.cpp
+    hungarian.cpp
+    matcher.cpp
+    losses.cpp
+    optimizer.cpp
+    lr_schedule.cpp
+    batch_loader.cpp
+    checkpoint.cpp
+    trainer.cpp
+    predict.cpp
+    model_evaluation.cpp
+    loss_curve.cpp
+  DEPS
+    flexmap_core flexmap_geometry flexmap_data flexmap_model flexmap_evaluation nlohmann_json::nlohmann_json
+)

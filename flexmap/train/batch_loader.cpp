@@ -1,0 +1,115 @@
+#include "flexmap/train/batch_loader.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "flexmap/core/error.h"
+
+namespace flexmap::train {
+
+namespace {
+
+// CV_8UC3 RGB [H, W] -> out [3, H, W] float in [0, 1].
+void copy_image(const cv::Mat& image, torch::Tensor out, const std::string& context) {
+  if (image.type() != CV_8UC3 || image.rows != out.size(1) || image.cols != out.size(2)) {
+    throw input_error(context, "image " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                                   " does not match data.image_size " + std::to_string(out.size(2)) + "x" +
+                                   std::to_string(out.size(1)));
+  }
+  const cv::Mat contiguous = image.isContinuous() ? image : image.clone();
+  const auto hwc = torch::from_blob(const_cast<uint8_t*>(contiguous.ptr<uint8_t>()), {image.rows, image.cols, 3}, torch::kUInt8);
+  out.copy_(hwc.permute({2, 0, 1}).to(torch::kFloat32).div_(255.0));
+}
+
+}  // namespace
+
+TrainBatch build_batch(const data::synthetic::SyntheticDataset& dataset, const data::BatchPlan& plan,
+                       const LoaderOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const int64_t b = static_cast<int64_t>(plan.samples.size()), v = plan.num_views(), t = plan.num_frames;
+  const int64_t s = v * t;
+  const auto& size = dataset.options().image_size();
+  TrainBatch batch;
+  batch.plan = plan;
+  batch.images = torch::empty({b, s, 3, size[0], size[1]}, torch::kFloat32);
+  const auto ids = torch::arange(s, torch::kInt64);
+  batch.stream_ids = ids.remainder(v);
+  batch.time_ids = ids.div(v, "floor");
+  batch.targets.resize(static_cast<size_t>(b * s));
+  batch.contexts.resize(batch.targets.size());
+  batch.tokens.resize(batch.targets.size());
+  for (int64_t i = 0; i < b; ++i) {
+    for (int64_t ti = 0; ti < t; ++ti) {
+      const int64_t index = plan.samples[static_cast<size_t>(i)] - (t - 1 - ti);
+      const auto sample = dataset.sample(index, plan.cameras, options.num_points);
+      for (int64_t vi = 0; vi < v; ++vi) {
+        const auto& view = sample.views[static_cast<size_t>(vi)];
+        const auto k = static_cast<size_t>(i * s + ti * v + vi);
+        batch.contexts[k] = sample.token + "/" + view.name;
+        batch.tokens[k] = sample.token;
+        copy_image(view.image, batch.images[i][ti * v + vi], batch.contexts[k]);
+        batch.targets[k] = build_view_targets(view.gt, options.bev_range, options.num_points, batch.contexts[k]);
+      }
+    }
+  }
+  batch.load_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return batch;
+}
+
+BatchLoader::BatchLoader(std::shared_ptr<const data::synthetic::SyntheticDataset> dataset,
+                         data::DynamicBatchSampler sampler, const LoaderOptions& options, int64_t first_step)
+    : dataset_(std::move(dataset)), sampler_(std::move(sampler)), options_(options), next_assign_(first_step),
+      next_return_(first_step) {
+  for (int64_t i = 0; i < options_.num_workers; ++i) workers_.emplace_back([this] { work(); });
+}
+
+BatchLoader::~BatchLoader() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  space_cv_.notify_all();
+  for (auto& w : workers_) w.join();
+}
+
+void BatchLoader::work() {
+  for (;;) {
+    int64_t step = 0;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      const int64_t ahead = options_.prefetch * std::max<int64_t>(1, options_.num_workers);
+      space_cv_.wait(lock, [&] { return stop_ || next_assign_ - next_return_ < ahead; });
+      if (stop_) return;
+      step = next_assign_++;
+    }
+    Result r;
+    try {
+      r.batch = build_batch(*dataset_, sampler_.plan(step), options_);
+    } catch (...) {
+      r.error = std::current_exception();
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ready_[step] = std::move(r);
+    }
+    ready_cv_.notify_all();
+  }
+}
+
+TrainBatch BatchLoader::next() {
+  if (workers_.empty()) return build_batch(*dataset_, sampler_.plan(next_return_++), options_);
+  Result r;
+  {
+    std::unique_lock<std::mutex> lock(mutex_);
+    ready_cv_.wait(lock, [&] { return ready_.count(next_return_) > 0; });
+    auto it = ready_.find(next_return_);
+    r = std::move(it->second);
+    ready_.erase(it);
+    ++next_return_;
+  }
+  space_cv_.notify_all();
+  if (r.error) std::rethrow_exception(r.error);
+  return std::move(r.batch);
+}
+
+}  // namespace flexmap::train

@@ -1,0 +1,75 @@
+#pragma once
+// The training loader: turns each step's BatchPlan (dynamic batch sampling) into tensors — images
+// [B, S, 3, H, W] in [0, 1] (time-major s = t*V + v, t = T-1 the sequence's latest frame), stream
+// and time ids, and the targets of every view — rendering / decoding in worker threads ahead of
+// the trainer. Batches come out in step order whatever the number of workers; a worker's error
+// is rethrown by next() for the step it happened in.
+#include <condition_variable>
+#include <cstdint>
+#include <exception>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "flexmap/data/batch_sampler.h"
+#include "flexmap/data/synthetic/synthetic_dataset.h"
+#include "flexmap/train/targets.h"
+
+namespace flexmap::train {
+
+struct TrainBatch {
+  data::BatchPlan plan;
+  torch::Tensor images;                  // [B, S, 3, H, W] float in [0, 1]
+  torch::Tensor stream_ids, time_ids;    // [S] int64
+  std::vector<ViewTargets> targets;      // B*S, index b*S + s
+  std::vector<std::string> contexts;     // B*S "<sample token>/<camera>"
+  std::vector<std::string> tokens;       // B*S sample tokens
+  double load_seconds = 0;               // worker time spent on this batch
+};
+
+struct LoaderOptions {
+  int64_t num_workers = 1;   // 0 = build batches in next() on the calling thread
+  int64_t prefetch = 2;      // batches built ahead per worker
+  int64_t num_points = 20;   // P
+  std::vector<double> bev_range = {-30, -30, 30, 30};
+};
+
+// One batch of `plan` (used by the loader and by tests).
+TrainBatch build_batch(const data::synthetic::SyntheticDataset& dataset, const data::BatchPlan& plan,
+                       const LoaderOptions& options);
+
+class BatchLoader {
+ public:
+  BatchLoader(std::shared_ptr<const data::synthetic::SyntheticDataset> dataset, data::DynamicBatchSampler sampler,
+              const LoaderOptions& options, int64_t first_step);
+  ~BatchLoader();
+  BatchLoader(const BatchLoader&) = delete;
+  BatchLoader& operator=(const BatchLoader&) = delete;
+
+  // The batch of the next step (first_step, first_step + 1, ...).
+  TrainBatch next();
+
+ private:
+  struct Result {
+    TrainBatch batch;
+    std::exception_ptr error;
+  };
+  void work();
+
+  std::shared_ptr<const data::synthetic::SyntheticDataset> dataset_;
+  data::DynamicBatchSampler sampler_;
+  LoaderOptions options_;
+  std::mutex mutex_;
+  std::condition_variable ready_cv_, space_cv_;
+  std::map<int64_t, Result> ready_;
+  int64_t next_assign_, next_return_;
+  bool stop_ = false;
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace flexmap::train

@@ -1,0 +1,86 @@
+#include "flexmap/train/loss_curve.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "flexmap/core/error.h"
+#include "flexmap/eval/drawing.h"
+
+namespace flexmap::train {
+
+void write_loss_curve(const std::string& path, const std::vector<CurvePoint>& points, const std::string& title,
+                      int64_t window) {
+  std::vector<CurvePoint> pts;
+  for (const auto& p : points) {
+    if (std::isfinite(p.loss)) pts.push_back(p);
+  }
+  if (pts.empty()) throw runtime_error(path, "no finite loss to plot");
+  std::vector<double> avg(pts.size());
+  double sum = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    sum += pts[i].loss;
+    if (i >= static_cast<size_t>(window)) sum -= pts[i - static_cast<size_t>(window)].loss;
+    avg[i] = sum / static_cast<double>(std::min<size_t>(i + 1, static_cast<size_t>(window)));
+  }
+  const int w = 900, h = 500, left = 70, right = 20, top = 40, bottom = 50;
+  cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
+  const double x0 = static_cast<double>(pts.front().step), x1 = std::max(x0 + 1, static_cast<double>(pts.back().step));
+  double y1 = 0;
+  for (const auto& p : pts) y1 = std::max(y1, p.loss);
+  y1 = std::max(y1 * 1.05, 1e-9);
+  const auto px = [&](double x, double y) {
+    return cv::Point(left + static_cast<int>((x - x0) / (x1 - x0) * (w - left - right)),
+                     h - bottom - static_cast<int>(y / y1 * (h - top - bottom)));
+  };
+  const auto font = cv::FONT_HERSHEY_SIMPLEX;
+  for (int i = 0; i <= 5; ++i) {
+    const double y = y1 * i / 5.0, x = x0 + (x1 - x0) * i / 5.0;
+    cv::line(img, px(x0, y), px(x1, y), cv::Scalar(230, 230, 230), 1);
+    cv::putText(img, fmt::format("{:.2f}", y), cv::Point(5, px(x0, y).y + 4), font, 0.4, cv::Scalar(60, 60, 60), 1);
+    cv::putText(img, fmt::format("{:.0f}", x), cv::Point(px(x, 0).x - 15, h - bottom + 18), font, 0.4,
+                cv::Scalar(60, 60, 60), 1);
+  }
+  cv::rectangle(img, px(x0, y1), px(x1, 0), cv::Scalar(0, 0, 0), 1);
+  for (size_t i = 1; i < pts.size(); ++i) {
+    cv::line(img, px(static_cast<double>(pts[i - 1].step), pts[i - 1].loss), px(static_cast<double>(pts[i].step), pts[i].loss),
+             cv::Scalar(235, 190, 150), 1, cv::LINE_AA);
+  }
+  for (size_t i = 1; i < pts.size(); ++i) {
+    cv::line(img, px(static_cast<double>(pts[i - 1].step), avg[i - 1]), px(static_cast<double>(pts[i].step), avg[i]),
+             cv::Scalar(160, 60, 0), 2, cv::LINE_AA);
+  }
+  cv::putText(img, title, cv::Point(left, 25), font, 0.55, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(img, fmt::format("step (light: per step, dark: mean of {})", window), cv::Point(w / 2 - 150, h - 12), font,
+              0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  eval::write_png(path, img);
+}
+
+std::vector<CurvePoint> read_loss_log(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw input_error(path, "cannot read the training log");
+  std::vector<CurvePoint> out;
+  std::string line;
+  int64_t n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty()) continue;
+    try {
+      const auto j = nlohmann::json::parse(line);
+      if (j.value("skipped", false) || j.at("loss").is_null()) continue;  // non-finite losses are written as null
+      const int64_t step = j.at("step").get<int64_t>();
+      // A resumed run logs the steps after its checkpoint again: the later line wins.
+      while (!out.empty() && out.back().step >= step) out.pop_back();
+      out.push_back({step, j.at("loss").get<double>()});
+    } catch (const nlohmann::json::exception& e) {
+      throw input_error(path + ":" + std::to_string(n), std::string("malformed log line: ") + e.what());
+    }
+  }
+  return out;
+}
+
+}  // namespace flexmap::train

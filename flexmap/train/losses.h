@@ -1,0 +1,41 @@
+#pragma once
+// The training objective (DESIGN.md 1.5), per (view v, decoder layer l), after Hungarian matching
+// (matcher.h), with n_v = max(1, G_v):
+//   L_cls = sum over all N queries and C classes of the sigmoid focal loss (mmdet's
+//           py_sigmoid_focal_loss: BCE-with-logits * (alpha t + (1-alpha)(1-t)) * (1 - p_t)^gamma);
+//           a matched query's target is one-hot on its GT class, an unmatched query's all zero; / n_v.
+//   L_pts = sum over matched queries of the L1 between predicted and target (chosen ordering)
+//           normalised points, summed over all P x 2 coordinates (MapTR's PtsL1Loss with
+//           avg_factor = #GT); / n_v.
+//   L_dir = sum over matched queries and their P-1 segments of 1 - cos(d_pred, d_gt), segment
+//           vectors in metres (normalised differences scaled by the bev_range extents), cosine as
+//           torch's CosineEmbeddingLoss: dot / sqrt((|a|^2 + 1e-12)(|b|^2 + 1e-12)) (MapTR's
+//           PtsDirCosLoss, dir_interval 1); / n_v.
+//   total = 1/(V L) sum_{v,l} (cls_weight L_cls + pts_weight L_pts + dir_weight L_dir), V = B*S.
+#include <string>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "flexmap/train/targets.h"
+#include "flexmap/train/train_options.h"
+
+namespace flexmap::train {
+
+struct LossTerms {
+  torch::Tensor total;  // [] float, differentiable
+  std::vector<double> cls, pts, dir;  // [L] per decoder layer, mean over views, unweighted (logging)
+  int64_t num_gt = 0;  // GT elements over all views (counted once, not per layer)
+};
+
+// logits [L, B, S, N, C] raw, points [L, B, S, N, P, 2] in [0, 1]; targets and contexts [B*S],
+// index b*S + s (contexts may be empty). Computed in float32 on the inputs' device. Throws
+// flexmap::Error naming the view on mismatched shapes or a non-finite matching cost.
+LossTerms compute_loss(const torch::Tensor& logits, const torch::Tensor& points,
+                       const std::vector<ViewTargets>& targets, const std::vector<std::string>& contexts,
+                       const LossOptions& options, const std::vector<double>& bev_range);
+
+// Elementwise sigmoid focal loss of logits x against targets t in {0, 1} (same shape).
+torch::Tensor sigmoid_focal_loss(const torch::Tensor& x, const torch::Tensor& t, double gamma, double alpha);
+
+}  // namespace flexmap::train

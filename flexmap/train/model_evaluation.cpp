@@ -1,0 +1,68 @@
+#include "flexmap/train/model_evaluation.h"
+
+#include <cstdio>
+#include <filesystem>
+
+#include <spdlog/spdlog.h>
+
+#include "flexmap/core/error.h"
+#include "flexmap/eval/pictures.h"
+#include "flexmap/train/predict.h"
+
+namespace flexmap::train {
+
+eval::EvalResult evaluate_model(model::FlexMap& model, const ExperimentOptions& options, const ModelEvalOptions& eo,
+                                const std::string& dir) {
+  const auto& eval_options = options.eval();
+  if (options.data().dataset() != "synthetic") {
+    throw config_error("", "data.dataset", "model evaluation reads only the synthetic world so far; no '" +
+                                               options.data().dataset() + "' reader is built yet");
+  }
+  const data::synthetic::SyntheticDataset dataset(options.data(), data::synthetic::Split::kVal);
+  PredictOptions po;
+  po.top_k = eval_options.top_k();
+  po.num_frames = eo.num_frames;
+  po.num_samples = eo.num_samples;
+  po.classes = eval_options.classes();
+  eval::EvalResult merged;
+  std::vector<std::pair<eval::NamedConfig, PredictionSet>> runs;
+  for (const auto& name : eo.configs) {
+    const auto it = options.data().camera_configs().find(name);
+    if (it == options.data().camera_configs().end()) {
+      throw usage_error("unknown camera configuration '" + name + "' (see data.camera_configs)");
+    }
+    const eval::NamedConfig config(name, it->second);
+    spdlog::info("evaluating {} ({} cameras) on {} validation samples", name, it->second.size(),
+                 po.num_samples > 0 ? std::min(po.num_samples, dataset.size()) : dataset.size());
+    auto set = predict_dataset(model, dataset, config.second, po);
+    const std::string sub = (std::filesystem::path(dir) / name).string();
+    eval::write_result_file(sub + "/predictions.json", set.predictions, eval::FileKind::kPredictions);
+    eval::write_result_file(sub + "/ground_truth.json", set.ground_truth, eval::FileKind::kGroundTruth);
+    auto result = eval::evaluate(set.ground_truth, set.predictions, {config}, eval_options, options.data().gt().bev_range());
+    merged.classes = result.classes;
+    merged.thresholds = result.thresholds;
+    for (auto& c : result.configs) merged.configs.push_back(std::move(c));
+    for (auto& w : result.warnings) merged.warnings.push_back(std::move(w));
+    runs.emplace_back(config, std::move(set));
+  }
+  auto settings = eo.settings;
+  settings.emplace_back("mode", "model predictions, top " + std::to_string(po.top_k) +
+                                    " per view by sigmoid score (no threshold), T = " + std::to_string(eo.num_frames));
+  settings.emplace_back("predictions", dir + "/<config>/predictions.json");
+  std::fputs(eval::format_report(merged, settings).c_str(), stdout);
+  std::fflush(stdout);
+  eval::write_reports(dir, merged, settings);
+  spdlog::info("metrics written to {}/metrics.json and metrics.md", dir);
+  if (eval_options.vis() > 0) {
+    eval::DrawSettings ds;
+    ds.classes = eval_options.classes();
+    ds.bev_range = options.data().gt().bev_range();
+    ds.score_threshold = eval_options.score_threshold();
+    for (const auto& [config, set] : runs) {
+      eval::write_config_pictures(dir, set.ground_truth, set.predictions, config, eval_options.vis(), ds, dir);
+    }
+  }
+  return merged;
+}
+
+}  // namespace flexmap::train

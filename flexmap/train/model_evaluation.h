@@ -1,0 +1,27 @@
+#pragma once
+// Evaluation of a model (the evaluation issue's mode (a), also run at the end of training): for
+// each named camera configuration, the model runs on the validation split with only that
+// configuration's cameras (predict.h); <dir>/<config>/predictions.json and ground_truth.json are
+// written (DESIGN.md 4.1), scored with the evaluator, and the merged report goes to
+// <dir>/metrics.json and metrics.md (plus pictures under <dir>/vis/ when eval.vis > 0).
+#include <string>
+#include <vector>
+
+#include "flexmap/core/experiment_options.h"
+#include "flexmap/eval/evaluator.h"
+#include "flexmap/eval/report.h"
+#include "flexmap/model/flexmap.h"
+
+namespace flexmap::train {
+
+struct ModelEvalOptions {
+  std::vector<std::string> configs;  // camera configuration names (data.camera_configs)
+  int64_t num_frames = 1;            // T of the temporal context
+  int64_t num_samples = 0;           // first N validation samples; 0 = all
+  eval::ReportSettings settings;     // extra lines above the table (checkpoint, step, ...)
+};
+
+eval::EvalResult evaluate_model(model::FlexMap& model, const ExperimentOptions& options, const ModelEvalOptions& eo,
+                                const std::string& dir);
+
+}  // namespace flexmap::train

@@ -1,0 +1,93 @@
+#include "flexmap/train/predict.h"
+
+#include <algorithm>
+
+#include "flexmap/core/error.h"
+#include "flexmap/core/progress.h"
+
+namespace flexmap::train {
+
+std::vector<eval::ResultElement> decode_view(const torch::Tensor& logits, const torch::Tensor& points, int64_t top_k,
+                                             const std::vector<double>& bev_range) {
+  const int64_t n = logits.size(0), c = logits.size(1);
+  const auto scores = logits.detach().to(torch::kCPU, torch::kFloat32).sigmoid().reshape({-1});  // [N*C]
+  const int64_t k = std::min<int64_t>(top_k, n * c);
+  const auto top = scores.topk(k);
+  const auto values = std::get<0>(top), indices = std::get<1>(top);
+  const auto pts = points.detach().to(torch::kCPU, torch::kFloat64).contiguous();  // [N, P, 2]
+  const auto acc = pts.accessor<double, 3>();
+  const double x0 = bev_range[0], y0 = bev_range[1], dx = bev_range[2] - bev_range[0], dy = bev_range[3] - bev_range[1];
+  std::vector<eval::ResultElement> out;
+  for (int64_t i = 0; i < k; ++i) {
+    const int64_t flat = indices[i].item<int64_t>();
+    const int64_t q = flat / c;
+    eval::ResultElement e;
+    e.cls = static_cast<int>(flat % c);
+    e.score = values[i].item<double>();
+    for (int64_t p = 0; p < pts.size(1); ++p) e.points.emplace_back(x0 + acc[q][p][0] * dx, y0 + acc[q][p][1] * dy);
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+PredictionSet predict_dataset(model::FlexMap& model, const data::synthetic::SyntheticDataset& dataset,
+                              const std::vector<std::string>& cameras, const PredictOptions& options) {
+  if (cameras.empty()) throw config_error("", "eval.camera_configs", "a camera configuration lists no camera");
+  const auto& gt_options = dataset.options().gt();
+  const auto& bev = gt_options.bev_range();
+  PredictionSet set;
+  for (auto* file : {&set.predictions, &set.ground_truth}) {
+    file->meta.bev_range = bev;
+    file->meta.classes = options.classes;
+    file->source = "<model>";
+  }
+  const int64_t total = options.num_samples > 0 ? std::min(options.num_samples, dataset.size()) : dataset.size();
+  const int64_t v = static_cast<int64_t>(cameras.size());
+  const auto device = model->parameters().front().device();
+  const auto& size = dataset.options().image_size();
+  model->eval();
+  torch::NoGradGuard no_grad;
+  Progress progress("predict", total, ProgressOptions{});
+  for (int64_t index = 0; index < total; ++index) {
+    const int64_t frame = index % dataset.frames_per_scene();
+    const int64_t t = std::min<int64_t>(options.num_frames, frame + 1);
+    auto images = torch::empty({1, t * v, 3, size[0], size[1]}, torch::kFloat32);
+    data::synthetic::SyntheticSample latest;
+    for (int64_t ti = 0; ti < t; ++ti) {
+      const bool last = ti == t - 1;
+      auto sample = dataset.sample(index - (t - 1 - ti), cameras, last ? gt_options.eval_num_points() : 0);
+      for (int64_t vi = 0; vi < v; ++vi) {
+        const cv::Mat& im = sample.views[static_cast<size_t>(vi)].image;
+        const auto hwc = torch::from_blob(const_cast<uint8_t*>(im.ptr<uint8_t>()), {im.rows, im.cols, 3}, torch::kUInt8);
+        images[0][ti * v + vi].copy_(hwc.permute({2, 0, 1}).to(torch::kFloat32).div_(255.0));
+      }
+      if (last) latest = std::move(sample);
+    }
+    const auto ids = model::time_major_ids(v, t);
+    const auto out = model(images.to(device), ids.stream_ids.to(device), ids.time_ids.to(device));
+    const int64_t layer = out.logits.size(0) - 1;
+    for (int64_t vi = 0; vi < v; ++vi) {
+      const int64_t s = (t - 1) * v + vi;
+      const auto& view = latest.views[static_cast<size_t>(vi)];
+      eval::ResultFrame pred;
+      pred.sample = latest.token;
+      pred.view = view.name;
+      pred.elements = decode_view(out.logits[layer][0][s], out.points[layer][0][s], options.top_k, bev);
+      eval::ResultFrame gt;
+      gt.sample = latest.token;
+      gt.view = view.name;
+      gt.camera = view.camera;
+      gt.ego_pose = latest.ego_to_global;
+      gt.scene = std::to_string(latest.scene);
+      gt.timestamp = latest.timestamp;
+      for (const auto& e : view.gt) gt.elements.push_back({e.cls, 1.0, e.points});
+      set.predictions.frames.push_back(std::move(pred));
+      set.ground_truth.frames.push_back(std::move(gt));
+    }
+    progress.advance();
+  }
+  progress.finish();
+  return set;
+}
+
+}  // namespace flexmap::train

@@ -1,0 +1,39 @@
+#pragma once
+// Running a trained model over a dataset split for one camera configuration (the evaluation
+// issue's mode (a) and the trainer's end-of-run evaluation): per sample, the views of its latest
+// timestamp with its T-1 preceding frames as context (fewer at the start of a scene); per view the
+// top-k (query, class) pairs of the last decoder layer by sigmoid score (no threshold, as MapTR's
+// decoder), points moved from normalised to metric view coordinates. The ground truth of the same
+// views comes from the GT pipeline at data.gt.eval_num_points, with camera, ego pose, scene and
+// timestamp metadata for the pictures and the scene-level mIoU.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "flexmap/data/synthetic/synthetic_dataset.h"
+#include "flexmap/eval/result_file.h"
+#include "flexmap/model/flexmap.h"
+
+namespace flexmap::train {
+
+struct PredictOptions {
+  int64_t top_k = 50;        // predictions per view
+  int64_t num_frames = 1;    // T: the latest frame plus T-1 preceding ones
+  int64_t num_samples = 0;   // the first N samples of the split; 0 = all
+  std::vector<std::string> classes = {"divider", "ped_crossing", "boundary"};
+};
+
+struct PredictionSet {
+  eval::ResultFile predictions, ground_truth;
+};
+
+// logits [N, C], points [N, P, 2] in [0, 1] of one view -> top_k elements (metres, view frame).
+std::vector<eval::ResultElement> decode_view(const torch::Tensor& logits, const torch::Tensor& points, int64_t top_k,
+                                             const std::vector<double>& bev_range);
+
+PredictionSet predict_dataset(model::FlexMap& model, const data::synthetic::SyntheticDataset& dataset,
+                              const std::vector<std::string>& cameras, const PredictOptions& options);
+
+}  // namespace flexmap::train

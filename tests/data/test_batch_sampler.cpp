@@ -1,0 +1,86 @@
+#include <catch2/catch.hpp>
+
+#include <map>
+#include <set>
+
+#include "flexmap/core/error.h"
+#include "flexmap/data/batch_sampler.h"
+
+using namespace flexmap::data;
+
+namespace {
+
+SamplerOptions mixed(int64_t frames) {
+  SamplerOptions o;
+  o.camera_configs = {"front", "back", "front_back", "all6", "four"};
+  o.num_frames = {1, 2, 3};
+  o.frames_per_batch = frames;
+  o.seed = 11;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("dynamic batches: one (configuration, T) per step, fixed frame budget", "[data][sampler]") {
+  const DynamicBatchSampler sampler(nuscenes_camera_configs(), mixed(12), 400, 40);
+  std::set<std::pair<std::string, int64_t>> seen;
+  for (int64_t step = 0; step < 300; ++step) {
+    const auto p = sampler.plan(step);
+    INFO("step " << step << ": " << p.camera_config << " T=" << p.num_frames);
+    const int64_t s = p.frames_per_sequence();
+    CHECK(s <= 12);
+    CHECK(static_cast<int64_t>(p.samples.size()) == 12 / s);
+    CHECK(p.cameras == nuscenes_camera_configs().at(p.camera_config));
+    for (const auto i : p.samples) {
+      CHECK(i >= 0);
+      CHECK(i < 400);
+      CHECK(i % 40 >= p.num_frames - 1);  // T-1 predecessors in the same scene
+    }
+    seen.insert({p.camera_config, p.num_frames});
+  }
+  // all6 with T = 3 needs 18 frames: never drawn; every other pair is.
+  CHECK(seen.count({"all6", 3}) == 0);
+  CHECK(seen.size() == sampler.choices().size());
+  CHECK(sampler.choices().size() == 5 * 3 - 1);
+}
+
+TEST_CASE("dynamic batches are a pure function of (seed, step)", "[data][sampler]") {
+  const DynamicBatchSampler a(nuscenes_camera_configs(), mixed(24), 400, 40);
+  const DynamicBatchSampler b(nuscenes_camera_configs(), mixed(24), 400, 40);
+  auto other = mixed(24);
+  other.seed = 12;
+  const DynamicBatchSampler c(nuscenes_camera_configs(), other, 400, 40);
+  int64_t differ = 0;
+  for (int64_t step : {0, 1, 7, 1000, 123456}) {
+    CHECK(a.plan(step).samples == b.plan(step).samples);
+    CHECK(a.plan(step).camera_config == b.plan(step).camera_config);
+    differ += a.plan(step).samples != c.plan(step).samples;
+  }
+  CHECK(differ >= 4);
+  CHECK(a.plan(5).samples != a.plan(6).samples);
+}
+
+TEST_CASE("dynamic batches: S = V x T spans 1..24 with 24 frames per batch", "[data][sampler]") {
+  auto o = mixed(24);
+  o.num_frames = {1, 2, 3, 4};
+  const DynamicBatchSampler sampler(nuscenes_camera_configs(), o, 1000, 40);
+  std::set<int64_t> sizes;
+  for (const auto& c : sampler.choices()) sizes.insert(static_cast<int64_t>(c.cameras.size()) * c.num_frames);
+  CHECK(*sizes.rbegin() == 24);
+  CHECK(*sizes.begin() == 1);
+}
+
+TEST_CASE("dynamic batches: configuration errors name the key", "[data][sampler]") {
+  auto o = mixed(12);
+  o.camera_configs = {"front", "nope"};
+  try {
+    DynamicBatchSampler(nuscenes_camera_configs(), o, 100, 10);
+    FAIL("no error");
+  } catch (const flexmap::Error& e) {
+    CHECK_THAT(e.what(), Catch::Contains("train.camera_configs") && Catch::Contains("nope"));
+  }
+  o = mixed(4);
+  o.camera_configs = {"all6"};
+  CHECK_THROWS_AS(DynamicBatchSampler(nuscenes_camera_configs(), o, 100, 10), flexmap::Error);
+  CHECK_THROWS_AS(DynamicBatchSampler(nuscenes_camera_configs(), mixed(12), 0, 10), flexmap::Error);
+}

@@ -1,0 +1,12 @@
+flexmap_test(train TORCH
+  test_targets.cpp
+  test_hungarian.cpp
+  test_matcher.cpp
+  test_losses.cpp
+  test_optimizer.cpp
+  test_lr_schedule.cpp
+  test_batch_loader.cpp
+  test_trainer.cpp
+  test_predict.cpp
+  test_loss_curve.cpp
+)

@@ -1,0 +1,32 @@
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "flexmap/core/error.h"
+#include "flexmap/train/loss_curve.h"
+#include "support/fixtures.h"
+
+using namespace flexmap::train;
+
+TEST_CASE("loss curve PNG from a training log, resumed steps replaced", "[train][loss_curve]") {
+  const std::string dir = flexmap::testing::temp_dir("loss_curve");
+  {
+    std::ofstream log(dir + "/train_log.jsonl");
+    for (int s = 1; s <= 5; ++s) log << "{\"step\": " << s << ", \"loss\": " << 10.0 / s << ", \"skipped\": false}\n";
+    log << "{\"step\": 4, \"loss\": 9.0, \"skipped\": false}\n";  // resumed after a checkpoint at step 3
+    log << "{\"step\": 5, \"loss\": null, \"skipped\": true}\n";
+  }
+  const auto points = read_loss_log(dir + "/train_log.jsonl");
+  REQUIRE(points.size() == 4);
+  CHECK(points.back().step == 4);
+  CHECK(points.back().loss == Approx(9.0));
+  write_loss_curve(dir + "/curve.png", points, "test", 2);
+  const auto img = cv::imread(dir + "/curve.png");
+  CHECK(img.cols == 900);
+  CHECK(img.rows == 500);
+  CHECK_THROWS_AS(write_loss_curve(dir + "/none.png", {}, "empty"), flexmap::Error);
+  CHECK_THROWS_AS(read_loss_log(dir + "/missing.jsonl"), flexmap::Error);
+}

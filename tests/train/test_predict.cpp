@@ -1,0 +1,45 @@
+#include <catch2/catch.hpp>
+
+#include "flexmap/train/predict.h"
+#include "train_test_support.h"
+
+using namespace flexmap;
+
+TEST_CASE("decode_view keeps the top-k (query, class) pairs in metres", "[train][predict]") {
+  // 2 queries x 3 classes; scores sigmoid(logit).
+  const auto logits = torch::tensor({{0.0f, 3.0f, -1.0f}, {2.0f, -5.0f, 1.0f}});
+  const auto points = torch::tensor({{{0.0f, 0.0f}, {1.0f, 1.0f}}, {{0.5f, 0.25f}, {0.75f, 1.0f}}});
+  const auto out = train::decode_view(logits, points, 3, {-30, -20, 30, 20});
+  REQUIRE(out.size() == 3);
+  CHECK(out[0].cls == 1);  // query 0, class 1 (logit 3)
+  CHECK(out[0].score == Approx(1.0 / (1.0 + std::exp(-3.0))).epsilon(1e-6));
+  CHECK(out[0].points[1].x() == Approx(30.0));
+  CHECK(out[0].points[1].y() == Approx(20.0));
+  CHECK(out[1].cls == 0);  // query 1, class 0 (logit 2)
+  CHECK(out[1].points[0].x() == Approx(0.0).margin(1e-5));
+  CHECK(out[1].points[0].y() == Approx(-10.0));
+  CHECK(out[2].cls == 2);  // query 1, class 2 (logit 1)
+  CHECK(train::decode_view(logits, points, 100, {-30, -20, 30, 20}).size() == 6);
+}
+
+TEST_CASE("predict_dataset writes one frame per view of the latest timestamp, with GT metadata", "[train][predict]") {
+  auto o = testing::small_experiment();
+  torch::manual_seed(0);
+  model::FlexMap net(o.model());
+  const data::synthetic::SyntheticDataset ds(o.data(), data::synthetic::Split::kVal);
+  train::PredictOptions po;
+  po.top_k = 4;
+  po.num_frames = 2;
+  po.num_samples = 3;
+  const auto set = train::predict_dataset(net, ds, {"CAM_FRONT", "CAM_BACK"}, po);
+  REQUIRE(set.predictions.frames.size() == 6);
+  REQUIRE(set.ground_truth.frames.size() == 6);
+  CHECK(set.predictions.frames[3].sample == ds.token(1));
+  CHECK(set.predictions.frames[3].view == "CAM_BACK");
+  for (const auto& f : set.predictions.frames) CHECK(f.elements.size() == 4);
+  for (const auto& g : set.ground_truth.frames) {
+    CHECK(g.camera.has_value());
+    CHECK(g.ego_pose.has_value());
+    for (const auto& e : g.elements) CHECK(static_cast<int64_t>(e.points.size()) == o.data().gt().eval_num_points());
+  }
+}
