@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The main job (README): installs dependencies, builds, then runs the smoke experiment on the
-# built-in synthetic world on the CPU. Until training, evaluation and export land, it reports the
-# environment and validates the smoke config (writing the resolved config to the work dir).
+# The main job (README): installs dependencies, builds, then trains the tiny FlexMap preset on the
+# built-in synthetic world on the CPU (configs/smoke.yaml, about 30 minutes on 2 idle cores),
+# evaluates it on 200 held-out samples for front, back, front_back and all6, plots the loss curve
+# and prints where the report, metrics and pictures are. Extra arguments go to flexmap_train
+# (e.g. --resume after an interruption, --set train.max_iters=100 for a short run).
 #   FLEXMAP_WORK_DIR   run folder (default: work_dirs/smoke)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -9,12 +11,18 @@ bash scripts/install_deps.sh
 bash scripts/build.sh
 bin=${FLEXMAP_BUILD_DIR:-build}/apps
 work_dir=${FLEXMAP_WORK_DIR:-work_dirs/smoke}
+# OpenMP threads that spin while waiting lose whole time slices when anything else runs on the
+# machine (20x slower steps measured on 2 busy cores); passive waiting costs nothing when idle.
+export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
 
-"$bin/flexmap_env" --bench
-"$bin/flexmap_train" --config configs/smoke.yaml --work-dir "$work_dir" --check-config "$@"
+"$bin/flexmap_env"
+"$bin/flexmap_train" --config configs/smoke.yaml --work-dir "$work_dir" "$@"
+"$bin/flexmap_export" --config configs/smoke.yaml --work-dir "$work_dir/export" ||
+  echo "main job: export skipped (TorchScript export has not landed yet)"
 
 echo
-echo "main job: environment checked; configs/smoke.yaml is valid."
-echo "  resolved config: $work_dir/config.yaml"
-echo "  log:             $work_dir/log.txt"
-echo "  (training, evaluation and export join this job as their issues land)"
+echo "main job finished: $work_dir"
+echo "  report and metrics: $work_dir/eval/iter_*/metrics.md, metrics.json"
+echo "  pictures:           $work_dir/eval/iter_*/vis/"
+echo "  loss curve:         $work_dir/loss_curve.png"
+echo "  checkpoints:        $work_dir/checkpoints/ (latest: $(cat "$work_dir/checkpoints/latest" 2>/dev/null || echo none))"

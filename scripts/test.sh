@@ -9,6 +9,8 @@ mode=${1:-default}
 bash scripts/install_deps.sh
 bash scripts/build.sh
 build_dir=${FLEXMAP_BUILD_DIR:-build}
+# Passive OpenMP waiting: tests run two at a time on two cores (see scripts/run_main.sh).
+export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
 cd "$build_dir"
 case "$mode" in
   default) ctest --output-on-failure --parallel "${FLEXMAP_JOBS:-2}" -LE slow ;;

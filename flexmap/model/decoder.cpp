@@ -23,13 +23,15 @@ CameraAwareDecoderImpl::CameraAwareDecoderImpl(const DecoderOptions& opts, int64
   reference = register_module("reference", torch::nn::Linear(in, 2));
   for (int64_t i = 0; i < l; ++i) {
     layers->push_back(DecoderLayer(options, dim));
-    torch::nn::Linear refine(in, 2);
-    {
-      torch::NoGradGuard no_grad;  // refinement starts as the identity
-      refine->weight.zero_();
-      refine->bias.zero_();
+    if (i + 1 < l) {  // the last layer's output feeds no further layer: no refinement after it
+      torch::nn::Linear refine(in, 2);
+      {
+        torch::NoGradGuard no_grad;  // refinement starts as the identity
+        refine->weight.zero_();
+        refine->bias.zero_();
+      }
+      ref_branches->push_back(refine);
     }
-    ref_branches->push_back(refine);
     cls_branches->push_back(make_cls_branch(dim, options.num_classes(), options.cls_prior()));
     reg_branches->push_back(make_reg_branch(dim, 2));
   }
@@ -69,6 +71,7 @@ DecoderOutput CameraAwareDecoderImpl::forward(const torch::Tensor& features, con
                                    *reg_branches->ptr<torch::nn::SequentialImpl>(l), x.view({bs, n, p, dim}));
     logits.push_back(heads.logits.view({b, s, n, -1}));    // [B, S, N, classes]
     points.push_back(heads.points.view({b, s, n, p, 2}));  // [B, S, N, P, 2]
+    if (l + 1 == options.num_layers()) break;
     const auto delta = linear_with_camera(*ref_branches->ptr<torch::nn::LinearImpl>(l), x, cam);
     r = torch::sigmoid(delta + torch::logit(r, 1e-5).detach());  // [BS, N*P, 2]
     refs.push_back(r);
@@ -76,7 +79,7 @@ DecoderOutput CameraAwareDecoderImpl::forward(const torch::Tensor& features, con
   DecoderOutput out;
   out.logits = torch::stack(logits);                        // [L, B, S, N, classes]
   out.points = torch::stack(points);                        // [L, B, S, N, P, 2]
-  out.references = torch::stack(refs).view({-1, b, s, nq, 2});  // [L+1, B, S, N*P, 2]
+  out.references = torch::stack(refs).view({-1, b, s, nq, 2});  // [L, B, S, N*P, 2]
   return out;
 }
 

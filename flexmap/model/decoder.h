@@ -10,8 +10,8 @@
 // With camera_aware = false there is no c_s anywhere (no camera_proj, no temperature; reference,
 // ref_branches and the offset / weight projections see q only, tau = 1).
 //
-// The last refinement (ref_branches[L-1]) only produces references[L]: logits and points do not
-// depend on it, so a loss on them leaves its gradient undefined.
+// References r_0 .. r_{L-1} are the sampling references of the L layers; there are L-1
+// refinement branches (none after the last layer, whose output nothing would use).
 #include <cstdint>
 
 #include <torch/torch.h>
@@ -24,7 +24,7 @@ namespace flexmap::model {
 struct DecoderOutput {
   torch::Tensor logits;      // [L, B, S, N, num_classes]
   torch::Tensor points;      // [L, B, S, N, P, 2] in [0,1] normalised camera-centric BEV coords (sigmoid)
-  torch::Tensor references;  // [L+1, B, S, N*P, 2] PV reference points in [0,1] (for inspection)
+  torch::Tensor references;  // [L, B, S, N*P, 2] PV reference points of each layer in [0,1] (inspection)
 };
 
 class CameraAwareDecoderImpl : public torch::nn::Module {

@@ -57,7 +57,9 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x) {
   const auto y = at::scaled_dot_product_attention(parts[0], parts[1], parts[2]).transpose(1, 2).reshape({bs, n, c});
 #else
   torch::Tensor y;  // [BS, Q, C]
-  if (!torch::GradMode::is_enabled() && qkv.is_cpu()) {
+  // The per-head core pays a few small ops per (sequence, head): worth it for long sequences only
+  // (full N*P attention), not for the many short ones of the decoupled variant.
+  if (!torch::GradMode::is_enabled() && qkv.is_cpu() && n >= 256) {
     const auto parts = qkv.view({bs, n, 3, h, d});  // strided [BS, Q, M, d] views of q, k, v
     auto out = torch::empty({bs, n, h, d}, qkv.options());
     vggt::multi_head_attention_into(parts.select(2, 0), parts.select(2, 1), parts.select(2, 2), out,

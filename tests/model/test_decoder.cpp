@@ -45,7 +45,7 @@ TEST_CASE("decoder output shapes for several batch, view and map sizes with one 
     const auto out = dec(torch::randn({b, s, kDim, h, w}), torch::randn({b, s, kCameraDim}));
     CHECK(out.logits.sizes() == torch::IntArrayRef({2, b, s, 3, 3}));
     CHECK(out.points.sizes() == torch::IntArrayRef({2, b, s, 3, 4, 2}));
-    CHECK(out.references.sizes() == torch::IntArrayRef({3, b, s, 12, 2}));
+    CHECK(out.references.sizes() == torch::IntArrayRef({2, b, s, 12, 2}));
     CHECK(torch::isfinite(out.logits).all().item<bool>());
     CHECK(torch::isfinite(out.points).all().item<bool>());
     CHECK(out.points.min().item<double>() >= 0);
@@ -97,7 +97,7 @@ TEST_CASE("decoder parameter sets differ exactly by the camera-aware parts", "[m
   }
   CHECK(a_minus_extra == b);
   for (const auto& n : extra) CHECK(a.count(n) == 1);
-  for (const auto* key : {"instance_embed.weight", "point_embed.weight", "reference.weight", "ref_branches.1.weight",
+  for (const auto* key : {"instance_embed.weight", "point_embed.weight", "reference.weight", "ref_branches.0.weight",
                           "cls_branches.1.6.bias", "reg_branches.0.4.weight", "layers.1.self_attn.in_proj_weight",
                           "layers.0.cross_attn.value_proj.weight"}) {
     CHECK(a.count(key) == 1);
@@ -137,11 +137,6 @@ TEST_CASE("every decoder parameter gets a finite gradient from logits and points
     (out.logits.sum() + out.points.sum()).backward();
     for (const auto& item : dec->named_parameters()) {
       const auto& g = item.value().grad();
-      if (item.key().rfind("ref_branches.1.", 0) == 0) {
-        // the last refinement only produces references[L], which the outputs do not use
-        CHECK_FALSE(g.defined());
-        continue;
-      }
       INFO(item.key());
       REQUIRE(g.defined());
       CHECK(torch::isfinite(g).all().item<bool>());
@@ -153,12 +148,9 @@ TEST_CASE("every decoder parameter gets a finite gradient from logits and points
         CHECK(max_abs(g) > 0);
       }
     }
-    dec->zero_grad();
-    const auto again = dec(torch::randn({1, 2, kDim, 4, 5}), torch::randn({1, 2, kCameraDim}));
-    again.references.sum().backward();
-    const auto g = dec->named_parameters()["ref_branches.1.weight"].grad();
-    REQUIRE(g.defined());
-    CHECK(torch::isfinite(g).all().item<bool>());
+    // L = 2 layers: one refinement branch (between the layers), none after the last.
+    CHECK(dec->named_parameters().contains("ref_branches.0.weight"));
+    CHECK_FALSE(dec->named_parameters().contains("ref_branches.1.weight"));
   }
 }
 

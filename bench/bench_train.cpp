@@ -1,0 +1,122 @@
+// Benchmark of training steps of a preset on the CPU (not a unit test):
+//   bench_train [--config configs/smoke.yaml] [--sizes 2,6,12,24] [--frames-per-batch 24]
+//               [--steps 3] [--threads 0 (= every hardware thread)]
+// For each S = V x T (S=2: front_back T=1, 6: all6 T=1, 12: all6 T=2, 24: all6 T=4; others:
+// front with T=S), B = floor(frames_per_batch / S) sequences per step, as dynamic batching
+// builds them. Prints the data time, the step time (forward + loss + backward + AdamW), frames/s
+// and the peak resident memory of the steps of that S (the kernel's high-water mark is reset
+// before each S through /proc/self/clear_refs).
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "flexmap/core/experiment_config.h"
+#include "flexmap/data/data_options.h"
+#include "flexmap/train/batch_loader.h"
+#include "flexmap/train/losses.h"
+#include "flexmap/train/optimizer.h"
+
+namespace {
+
+using namespace flexmap;
+using Clock = std::chrono::steady_clock;
+
+std::string arg(int argc, char** argv, const std::string& name, const std::string& fallback) {
+  for (int i = 1; i + 1 < argc; ++i) {
+    if (argv[i] == "--" + name) return argv[i + 1];
+  }
+  return fallback;
+}
+
+std::vector<int64_t> parse_list(const std::string& text) {
+  std::vector<int64_t> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) out.push_back(std::stoll(item));
+  return out;
+}
+
+// VmHWM of this process in GiB; reset_peak() starts a new high-water mark (Linux >= 4.0).
+double peak_gib() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / (1024.0 * 1024.0);
+  }
+  return 0;
+}
+void reset_peak() { std::ofstream("/proc/self/clear_refs") << "5"; }
+
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string config = arg(argc, argv, "config", "configs/smoke.yaml");
+  const auto sizes = parse_list(arg(argc, argv, "sizes", "2,6,12,24"));
+  const int64_t fpb = std::stoll(arg(argc, argv, "frames-per-batch", "24"));
+  const int steps = std::stoi(arg(argc, argv, "steps", "3"));
+  int threads = std::stoi(arg(argc, argv, "threads", "0"));
+  if (threads <= 0) threads = static_cast<int>(std::thread::hardware_concurrency());
+  torch::set_num_threads(threads);
+
+  const auto options = load_experiment_config(config).options;
+  torch::manual_seed(0);
+  model::FlexMap net(options.model());
+  net->train();
+  auto optimizer = train::make_optimizer(*net, options.train().optimizer());
+  const data::synthetic::SyntheticDataset dataset(options.data(), data::synthetic::Split::kTrain);
+  train::LoaderOptions lo;
+  lo.num_points = options.data().gt().num_points();
+  lo.bev_range = options.data().gt().bev_range();
+  std::printf("bench_train: %s, image %lldx%lld, %lld frames per step, %d threads, %d steps per size\n",
+              config.c_str(), static_cast<long long>(options.data().image_size()[0]),
+              static_cast<long long>(options.data().image_size()[1]), static_cast<long long>(fpb), threads, steps);
+  std::printf("%4s %4s %4s %10s %10s %10s %10s\n", "S", "B", "T", "data s", "step s", "frames/s", "peak GiB");
+  for (const int64_t s : sizes) {
+    data::BatchPlan plan;
+    const auto& configs = options.data().camera_configs();
+    if (s == 2) {
+      plan.cameras = configs.at("front_back"), plan.num_frames = 1;
+    } else if (s % 6 == 0) {
+      plan.cameras = configs.at("all6"), plan.num_frames = s / 6;
+    } else {
+      plan.cameras = configs.at("front"), plan.num_frames = s;
+    }
+    const int64_t b = std::max<int64_t>(1, fpb / s);
+    reset_peak();
+    double data_s = 0, step_s = 0;
+    for (int i = 0; i <= steps; ++i) {  // i = 0 warms up
+      plan.samples.clear();
+      for (int64_t k = 0; k < b; ++k) plan.samples.push_back(40 * (k + 3 * i) + 39);  // latest frames of scenes
+      auto t0 = Clock::now();
+      const auto batch = train::build_batch(dataset, plan, lo);
+      const double d = since(t0);
+      t0 = Clock::now();
+      const auto out = net(batch.images, batch.stream_ids, batch.time_ids);
+      const auto loss = train::compute_loss(out.logits, out.points, batch.targets, batch.contexts,
+                                            options.train().loss(), lo.bev_range);
+      optimizer->zero_grad();
+      loss.total.backward();
+      train::clip_gradients(net->trainable_parameters(), options.train().optimizer().grad_clip());
+      optimizer->step();
+      const double st = since(t0);
+      if (i > 0) {
+        data_s += d;
+        step_s += st;
+      }
+    }
+    data_s /= steps;
+    step_s /= steps;
+    std::printf("%4lld %4lld %4lld %10.3f %10.3f %10.2f %10.3f\n", static_cast<long long>(s), static_cast<long long>(b),
+                static_cast<long long>(plan.num_frames), data_s, step_s, static_cast<double>(b * s) / step_s, peak_gib());
+    std::fflush(stdout);
+  }
+  return 0;
+}
