@@ -16,34 +16,16 @@
 #include <torch/csrc/autograd/profiler_legacy.h>
 #include <torch/torch.h>
 
+#include "bench_args.h"
 #include "flexmap/core/experiment_config.h"
 #include "flexmap/model/flexmap.h"
 
 namespace {
 
 using namespace flexmap;
-
-std::vector<int64_t> parse_list(const std::string& text) {
-  std::vector<int64_t> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) out.push_back(std::stoll(item));
-  return out;
-}
-
-std::string arg(int argc, char** argv, const std::string& name, const std::string& fallback) {
-  for (int i = 1; i + 1 < argc; ++i) {
-    if (argv[i] == "--" + name) return argv[i + 1];
-  }
-  return fallback;
-}
-
-bool has_flag(int argc, char** argv, const std::string& name) {
-  for (int i = 1; i < argc; ++i) {
-    if (argv[i] == "--" + name) return true;
-  }
-  return false;
-}
+using bench::arg;
+using bench::parse_list;
+using bench::has_flag;
 
 }  // namespace
 
@@ -95,7 +77,7 @@ int main(int argc, char** argv) {
         }
         rec.reset();
         const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        if (r > 0 && total < best_total) {
+        if ((r > 0 || repeats == 0) && total < best_total) {  // --repeats 0: the first run, no warm-up
           best_total = total;
           best = st;
         }

@@ -16,8 +16,10 @@
 
 #include <torch/torch.h>
 
+#include "bench_args.h"
 #include "flexmap/core/experiment_config.h"
 #include "flexmap/data/data_options.h"
+#include "flexmap/model/flexmap.h"
 #include "flexmap/train/batch_loader.h"
 #include "flexmap/train/losses.h"
 #include "flexmap/train/optimizer.h"
@@ -25,22 +27,9 @@
 namespace {
 
 using namespace flexmap;
+using bench::arg;
+using bench::parse_list;
 using Clock = std::chrono::steady_clock;
-
-std::string arg(int argc, char** argv, const std::string& name, const std::string& fallback) {
-  for (int i = 1; i + 1 < argc; ++i) {
-    if (argv[i] == "--" + name) return argv[i + 1];
-  }
-  return fallback;
-}
-
-std::vector<int64_t> parse_list(const std::string& text) {
-  std::vector<int64_t> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) out.push_back(std::stoll(item));
-  return out;
-}
 
 // VmHWM of this process in GiB; reset_peak() starts a new high-water mark (Linux >= 4.0).
 double peak_gib() {

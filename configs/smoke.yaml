@@ -20,7 +20,7 @@ train:
   eval_interval: 0
   num_workers: 1
   optimizer:
-    lr: 8.0e-4              # a from-scratch tiny model with small batches: higher than the paper's 2e-4
+    lr: 3.0e-4              # measured: 8e-4 plateaued at loss ~5.5 until the cosine brought it below 2e-4
     warmup_iters: 60
     min_lr: 1.0e-5
     reference_batch: 0      # no batch scaling: the lr is stated for these 8 frames

@@ -13,6 +13,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/core/progress.h"
+#include "flexmap/train/autocast.h"
 #include "flexmap/train/checkpoint.h"
 #include "flexmap/train/losses.h"
 #include "flexmap/train/lr_schedule.h"
@@ -94,7 +95,12 @@ StepRecord Trainer::train_step(const TrainBatch& batch) {
   set_learning_rate(*optimizer_, r.lr);
 
   model_->train();
-  const auto out = model_(batch.images.to(device_), batch.stream_ids.to(device_), batch.time_ids.to(device_));
+  model::FlexMapOutput out;
+  {
+    const CudaBf16Autocast autocast(to.bf16());  // forward only; the loss runs in fp32
+    out = model_(batch.images.to(device_), batch.stream_ids.to(device_), batch.time_ids.to(device_));
+  }
+  if (to.bf16()) out = {out.logits.to(torch::kFloat32), out.points.to(torch::kFloat32)};
   optimizer_->zero_grad();
   // Non-finite outputs would make the matcher's costs non-finite (an error there): count them as a
   // non-finite loss instead, so the step is skipped like any other.

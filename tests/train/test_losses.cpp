@@ -6,6 +6,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/train/losses.h"
+#include "view_elements.h"
 
 using flexmap::geometry::ViewElement;
 using namespace flexmap::train;
@@ -16,11 +17,7 @@ namespace {
 const std::vector<double> kRange = {-15, -30, 15, 30};
 
 ViewElement element_uv(int cls, const std::vector<std::pair<double, double>>& uv, bool closed) {
-  ViewElement e;
-  e.cls = cls;
-  e.closed = closed;
-  for (const auto& [u, v] : uv) e.points.emplace_back(u * 30 - 15, v * 60 - 30);
-  return e;
+  return flexmap::testing::element_uv(cls, uv, closed, kRange);
 }
 
 // Sigmoid focal loss of one logit against t in {0, 1}, in double (gamma 2, alpha 0.25).

@@ -6,6 +6,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/train/matcher.h"
+#include "view_elements.h"
 
 using flexmap::geometry::ViewElement;
 using namespace flexmap::train;
@@ -14,13 +15,8 @@ namespace {
 
 const std::vector<double> kRange = {-30, -30, 30, 30};
 
-// An element from normalised (u, v) points over kRange.
 ViewElement element_uv(int cls, const std::vector<std::pair<double, double>>& uv, bool closed) {
-  ViewElement e;
-  e.cls = cls;
-  e.closed = closed;
-  for (const auto& [u, v] : uv) e.points.emplace_back(u * 60 - 30, v * 60 - 30);
-  return e;
+  return flexmap::testing::element_uv(cls, uv, closed, kRange);
 }
 
 // MapTR's focal cost for one query / class, in double.
