@@ -1,6 +1,6 @@
 // Benchmark of training steps of a preset on the CPU (not a unit test):
 //   bench_train [--config configs/smoke.yaml] [--sizes 2,6,12,24] [--frames-per-batch 24]
-//               [--steps 3] [--threads 0 (= every hardware thread)]
+//               [--steps 3] [--threads 0 (= every hardware thread)] [--set KEY=VALUE ...]
 // For each S = V x T (S=2: front_back T=1, 6: all6 T=1, 12: all6 T=2, 24: all6 T=4; others:
 // front with T=S), B = floor(frames_per_batch / S) sequences per step, as dynamic batching
 // builds them. Prints the data time, the step time (forward + loss + backward + AdamW), frames/s
@@ -55,7 +55,11 @@ int main(int argc, char** argv) {
   if (threads <= 0) threads = static_cast<int>(std::thread::hardware_concurrency());
   torch::set_num_threads(threads);
 
-  const auto options = load_experiment_config(config).options;
+  std::vector<std::string> overrides;  // every --set KEY=VALUE
+  for (int i = 1; i + 1 < argc; ++i) {
+    if (std::string(argv[i]) == "--set") overrides.push_back(argv[i + 1]);
+  }
+  const auto options = load_experiment_config(config, overrides).options;
   torch::manual_seed(0);
   model::FlexMap net(options.model());
   net->train();
