@@ -28,6 +28,9 @@ train:
 eval:
   top_k: 30
   vis: 4
+  # The short CPU run's scores stay low (all below 0.28 after 22 min): draw and rasterise from
+  # 0.2 so that pictures and mIoU show its best predictions (AP uses every prediction regardless).
+  score_threshold: 0.2
   camera_configs: [front, back, front_back, all6]
 export:
   camera_config: all6
