@@ -1,8 +1,8 @@
 # The main job: the tiny preset trained on the on-the-fly synthetic world on 2 CPU cores over
 # mixed camera configurations (every configuration of DESIGN.md section 3, T in {1, 2}), then
 # evaluated per view on 200 held-out validation samples (other seeds) for front, back,
-# front_back and all6 (README, first command). Measured on 2 idle cores: 22 min of training
-# (1.09 s per 8-frame step), 3 min of evaluation.
+# front_back and all6 (README, first command). Measured on 2 idle cores: 23 min of training
+# (0.92 s per 6-frame step), 3 min of evaluation.
 _base_: [_base_/model/flexmap_tiny.yaml, _base_/data/synthetic.yaml, _base_/train/paper.yaml]
 run:
   name: smoke
@@ -12,8 +12,8 @@ data:
   synthetic:
     num_val_samples: 200
 train:
-  max_iters: 1200
-  frames_per_batch: 8
+  max_iters: 1500
+  frames_per_batch: 6
   camera_configs: [front, back, front_back, all6, front3, back3, sides, four]
   num_frames: [1, 2]
   log_interval: 20
