@@ -24,7 +24,7 @@ train:
     lr: 3.0e-4              # measured: 8e-4 plateaued at loss ~5.5 until the cosine brought it below 2e-4
     warmup_iters: 60
     min_lr: 1.0e-5
-    reference_batch: 0      # no batch scaling: the lr is stated for these 8 frames
+    reference_batch: 0      # no batch scaling: the lr is stated for these 6 frames
 eval:
   top_k: 30
   vis: 4
