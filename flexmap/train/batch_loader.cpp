@@ -4,12 +4,10 @@
 #include <chrono>
 
 #include "flexmap/core/error.h"
+#include "flexmap/model/flexmap.h"
 
 namespace flexmap::train {
 
-namespace {
-
-// CV_8UC3 RGB [H, W] -> out [3, H, W] float in [0, 1].
 void copy_image(const cv::Mat& image, torch::Tensor out, const std::string& context) {
   if (image.type() != CV_8UC3 || image.rows != out.size(1) || image.cols != out.size(2)) {
     throw input_error(context, "image " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
@@ -21,8 +19,6 @@ void copy_image(const cv::Mat& image, torch::Tensor out, const std::string& cont
   out.copy_(hwc.permute({2, 0, 1}).to(torch::kFloat32).div_(255.0));
 }
 
-}  // namespace
-
 TrainBatch build_batch(const data::synthetic::SyntheticDataset& dataset, const data::BatchPlan& plan,
                        const LoaderOptions& options) {
   const auto start = std::chrono::steady_clock::now();
@@ -32,9 +28,9 @@ TrainBatch build_batch(const data::synthetic::SyntheticDataset& dataset, const d
   TrainBatch batch;
   batch.plan = plan;
   batch.images = torch::empty({b, s, 3, size[0], size[1]}, torch::kFloat32);
-  const auto ids = torch::arange(s, torch::kInt64);
-  batch.stream_ids = ids.remainder(v);
-  batch.time_ids = ids.div(v, "floor");
+  const auto ids = model::time_major_ids(v, t);
+  batch.stream_ids = ids.stream_ids;
+  batch.time_ids = ids.time_ids;
   batch.targets.resize(static_cast<size_t>(b * s));
   batch.contexts.resize(batch.targets.size());
   batch.tokens.resize(batch.targets.size());

@@ -39,6 +39,10 @@ struct LoaderOptions {
   std::vector<double> bev_range = {-30, -30, 30, 30};
 };
 
+// CV_8UC3 RGB [H, W] -> out [3, H, W] float in [0, 1]; a size mismatch is an input error naming
+// `context`.
+void copy_image(const cv::Mat& image, torch::Tensor out, const std::string& context);
+
 // One batch of `plan` (used by the loader and by tests).
 TrainBatch build_batch(const data::synthetic::SyntheticDataset& dataset, const data::BatchPlan& plan,
                        const LoaderOptions& options);

@@ -4,6 +4,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/core/progress.h"
+#include "flexmap/train/batch_loader.h"
 
 namespace flexmap::train {
 
@@ -57,9 +58,8 @@ PredictionSet predict_dataset(model::FlexMap& model, const data::synthetic::Synt
       const bool last = ti == t - 1;
       auto sample = dataset.sample(index - (t - 1 - ti), cameras, last ? gt_options.eval_num_points() : 0);
       for (int64_t vi = 0; vi < v; ++vi) {
-        const cv::Mat& im = sample.views[static_cast<size_t>(vi)].image;
-        const auto hwc = torch::from_blob(const_cast<uint8_t*>(im.ptr<uint8_t>()), {im.rows, im.cols, 3}, torch::kUInt8);
-        images[0][ti * v + vi].copy_(hwc.permute({2, 0, 1}).to(torch::kFloat32).div_(255.0));
+        const auto& view = sample.views[static_cast<size_t>(vi)];
+        copy_image(view.image, images[0][ti * v + vi], sample.token + "/" + view.name);
       }
       if (last) latest = std::move(sample);
     }
