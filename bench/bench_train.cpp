@@ -21,7 +21,7 @@
 #include "flexmap/data/data_options.h"
 #include "flexmap/model/flexmap.h"
 #include "flexmap/train/batch_loader.h"
-#include "flexmap/train/losses.h"
+#include "flexmap/train/training_loss.h"
 #include "flexmap/train/optimizer.h"
 
 namespace {
@@ -65,9 +65,7 @@ int main(int argc, char** argv) {
   net->train();
   auto optimizer = train::make_optimizer(*net, options.train().optimizer());
   const data::synthetic::SyntheticDataset dataset(options.data(), data::synthetic::Split::kTrain);
-  train::LoaderOptions lo;
-  lo.num_points = options.data().gt().num_points();
-  lo.bev_range = options.data().gt().bev_range();
+  const auto lo = train::loader_options(options, *net);
   std::printf("bench_train: %s, image %lldx%lld, %lld frames per step, %d threads, %d steps per size\n",
               config.c_str(), static_cast<long long>(options.data().image_size()[0]),
               static_cast<long long>(options.data().image_size()[1]), static_cast<long long>(fpb), threads, steps);
@@ -93,10 +91,9 @@ int main(int argc, char** argv) {
       const double d = since(t0);
       t0 = Clock::now();
       const auto out = net(batch.images, batch.stream_ids, batch.time_ids);
-      const auto loss = train::compute_loss(out.logits, out.points, batch.targets, batch.contexts,
-                                            options.train().loss(), lo.bev_range);
+      const auto loss = train::training_loss(out, batch, options);
       optimizer->zero_grad();
-      loss.total.backward();
+      loss.terms.total.backward();
       train::clip_gradients(net->trainable_parameters(), options.train().optimizer().grad_clip());
       optimizer->step();
       const double st = since(t0);

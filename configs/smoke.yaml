@@ -1,9 +1,14 @@
 # The main job: the tiny preset trained on the on-the-fly synthetic world on 2 CPU cores over
 # mixed camera configurations (every configuration of DESIGN.md section 3, T in {1, 2}), then
 # evaluated per view on 200 held-out validation samples (other seeds) for front, back,
-# front_back and all6 (README, first command). Measured on 2 idle cores: 23 min of training
-# (0.92 s per 6-frame step), 3 min of evaluation.
+# front_back and all6 (README, first command). Measured on 2 idle cores: 27 min of training
+# (0.71 s per 6-frame step), 2 min of evaluation (docs/training.md).
 _base_: [_base_/model/flexmap_tiny.yaml, _base_/data/synthetic.yaml, _base_/train/paper.yaml]
+model:
+  geometry:
+    frozen: true            # as the paper's VGGT: 0.72 s instead of 0.88 s per step, same loss per step
+  aux_seg:
+    pv_seg: true            # MapTRv2's auxiliary perspective-view segmentation head (training only)
 run:
   name: smoke
   seed: 0
@@ -12,7 +17,7 @@ data:
   synthetic:
     num_val_samples: 200
 train:
-  max_iters: 1500
+  max_iters: 2300
   frames_per_batch: 6
   camera_configs: [front, back, front_back, all6, front3, back3, sides, four]
   num_frames: [1, 2]
@@ -20,6 +25,8 @@ train:
   checkpoint_interval: 200
   eval_interval: 0
   num_workers: 1
+  loss:
+    pv_seg_weight: 2.0      # MapTRv2's weight
   optimizer:
     lr: 3.0e-4              # measured: 8e-4 plateaued at loss ~5.5 until the cosine brought it below 2e-4
     warmup_iters: 60
@@ -28,7 +35,7 @@ train:
 eval:
   top_k: 30
   vis: 4
-  # The short CPU run's scores stay low (all below 0.28 after 22 min): draw and rasterise from
+  # The short CPU run's scores stay low (the best near 0.3): draw and rasterise from
   # 0.2 so that pictures and mIoU show its best predictions (AP uses every prediction regardless).
   score_threshold: 0.2
   camera_configs: [front, back, front_back, all6]

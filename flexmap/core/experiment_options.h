@@ -58,6 +58,8 @@ struct ExperimentOptions {
       v.check(data().camera_configs().count(name) > 0, "eval.camera_configs",
               "'" + name + "' is not defined under data.camera_configs");
     }
+    v.check(train().loss().pv_seg_weight() == 0 || model().aux_seg().pv_seg(), "train.loss.pv_seg_weight",
+            "needs the head: set model.aux_seg.pv_seg: true");
     v.check(data().camera_configs().count(export_options().camera_config()) > 0, "export.camera_config",
             "'" + export_options().camera_config() + "' is not defined under data.camera_configs");
   }

@@ -151,7 +151,10 @@ torch::Tensor GroupAttentionImpl::attend(const torch::Tensor& q, const torch::Te
   const auto kt = k.transpose(-2, -1);  // [G, heads, d, N]
   if (!inplace_ok()) {  // with a graph: plain differentiable ops
     auto s = torch::matmul(q, kt).mul_(scale);  // [G, heads, N, N], a fresh tensor: in place is safe
-    if (bias.defined()) s.view({g / m, m, heads, n, n}).add_(bias);
+    // Out of place: an in-place add on a view of s records CopySlices, whose backward (strided
+    // scatter) made this attention's backward 20x slower on the CPU (0.7-1.0 s instead of 40 ms
+    // for G = 24, N = 150, measured).
+    if (bias.defined()) s = (s.view({g / m, m, heads, n, n}) + bias).view({g, heads, n, n});
     s = torch::softmax(s, -1);
     if (p_drop > 0) s = torch::dropout(s, p_drop, /*train=*/true);
     return torch::matmul(s, v);  // [G, heads, N, d]

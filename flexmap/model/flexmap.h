@@ -19,6 +19,8 @@ namespace flexmap::model {
 struct FlexMapOutput {
   torch::Tensor logits;  // [L, B, S, N, num_classes] raw classification logits per decoder layer
   torch::Tensor points;  // [L, B, S, N, P, 2] normalised camera-centric BEV coordinates in [0, 1]
+  torch::Tensor pv_seg;  // [B, S, aux_seg.num_classes, H', W'] logits; undefined unless the head is
+                         // built (aux_seg.pv_seg) and the module is in training mode
 };
 
 // Wall time per stage of one forward (seconds), for the benchmark.
@@ -47,6 +49,7 @@ class FlexMapImpl : public torch::nn::Module {
   PyramidFusion fusion{nullptr};
   SpatialTemporalEnhancer enhancer{nullptr};  // null when options.enhancer.enabled is false
   CameraAwareDecoder decoder{nullptr};
+  torch::nn::Sequential aux_pv_seg{nullptr};  // null unless options.aux_seg.pv_seg
 };
 TORCH_MODULE(FlexMap);
 

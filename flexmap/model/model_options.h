@@ -92,15 +92,34 @@ struct DecoderOptions {
   }
 };
 
+// Auxiliary heads used by training losses only (MapTRv2's `aux_seg`). A built head adds its keys
+// to the state dict and runs in training mode only; inference and export never compute it.
+struct AuxSegOptions {
+  // Perspective-view segmentation of the map elements drawn into each image, on the features the
+  // decoder samples (after the enhancer): Conv3x3(C, C, no bias)-ReLU-Conv1x1(C, num_classes),
+  // keys aux_pv_seg.{0,2}. Its loss is train.loss.pv_seg_weight.
+  TORCH_ARG(bool, pv_seg) = false;
+  TORCH_ARG(int64_t, num_classes) = 3;  // 1 = class-agnostic (MapTRv2's seg_classes)
+
+ public:
+  template <class V> void visit(V& v) {
+    FLEXMAP_FIELDS(v, pv_seg, num_classes)
+    v.check(num_classes() >= 1, "num_classes", "must be >= 1");
+  }
+};
+
 struct ModelOptions {
   TORCH_ARG(vggt::AggregatorOptions, geometry) = {};
   TORCH_ARG(FusionOptions, fusion) = {};
   TORCH_ARG(EnhancerOptions, enhancer) = {};
   TORCH_ARG(DecoderOptions, decoder) = {};
+  TORCH_ARG(AuxSegOptions, aux_seg) = {};
 
  public:
   template <class V> void visit(V& v) {
-    FLEXMAP_FIELDS(v, geometry, fusion, enhancer, decoder)
+    FLEXMAP_FIELDS(v, geometry, fusion, enhancer, decoder, aux_seg)
+    v.check(!aux_seg().pv_seg() || aux_seg().num_classes() == 1 || aux_seg().num_classes() == decoder().num_classes(),
+            "aux_seg.num_classes", "must be 1 or decoder.num_classes");
     v.check(fusion().out_channels().size() == geometry().out_layers().size(), "fusion.out_channels",
             "needs one entry per geometry.out_layers entry");
     v.check(decoder().num_heads() >= 1 && fusion().features() % decoder().num_heads() == 0, "decoder.num_heads",

@@ -8,8 +8,10 @@ flexmap_area(training TORCH
     losses.cpp
     optimizer.cpp
     lr_schedule.cpp
+    pv_seg_targets.cpp
     batch_loader.cpp
     checkpoint.cpp
+    training_loss.cpp
     trainer.cpp
     predict.cpp
     model_evaluation.cpp

@@ -5,6 +5,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/model/flexmap.h"
+#include "flexmap/train/pv_seg_targets.h"
 
 namespace flexmap::train {
 
@@ -31,6 +32,11 @@ TrainBatch build_batch(const data::synthetic::SyntheticDataset& dataset, const d
   const auto ids = model::time_major_ids(v, t);
   batch.stream_ids = ids.stream_ids;
   batch.time_ids = ids.time_ids;
+  const bool pv_seg = !options.pv_seg_size.empty();
+  if (pv_seg) {
+    batch.pv_seg = torch::empty({b, s, options.pv_seg_classes, options.pv_seg_size.at(0), options.pv_seg_size.at(1)},
+                                torch::kFloat32);
+  }
   batch.targets.resize(static_cast<size_t>(b * s));
   batch.contexts.resize(batch.targets.size());
   batch.tokens.resize(batch.targets.size());
@@ -45,6 +51,11 @@ TrainBatch build_batch(const data::synthetic::SyntheticDataset& dataset, const d
         batch.tokens[k] = sample.token;
         copy_image(view.image, batch.images[i][ti * v + vi], batch.contexts[k]);
         batch.targets[k] = build_view_targets(view.gt, options.bev_range, options.num_points, batch.contexts[k]);
+        if (pv_seg) {
+          batch.pv_seg[i][ti * v + vi].copy_(pv_seg_mask(view.gt, view.camera, options.pv_seg_size[0], options.pv_seg_size[1],
+                                                         options.pv_seg_classes, options.pv_seg_thickness,
+                                                         batch.contexts[k]));
+        }
       }
     }
   }

@@ -27,6 +27,7 @@ struct TrainBatch {
   torch::Tensor images;                  // [B, S, 3, H, W] float in [0, 1]
   torch::Tensor stream_ids, time_ids;    // [S] int64
   std::vector<ViewTargets> targets;      // B*S, index b*S + s
+  torch::Tensor pv_seg;                  // [B, S, K, H', W'] {0, 1}; undefined unless LoaderOptions.pv_seg_size
   std::vector<std::string> contexts;     // B*S "<sample token>/<camera>"
   std::vector<std::string> tokens;       // B*S sample tokens
   double load_seconds = 0;               // worker time spent on this batch
@@ -37,6 +38,10 @@ struct LoaderOptions {
   int64_t prefetch = 2;      // batches built ahead per worker
   int64_t num_points = 20;   // P
   std::vector<double> bev_range = {-30, -30, 30, 30};
+  // Targets of the auxiliary pv_seg loss (pv_seg_targets.h): grid {H', W'} (empty = none), K, width.
+  std::vector<int64_t> pv_seg_size;
+  int64_t pv_seg_classes = 3;
+  int pv_seg_thickness = 1;
 };
 
 // CV_8UC3 RGB [H, W] -> out [3, H, W] float in [0, 1]; a size mismatch is an input error naming

@@ -12,6 +12,16 @@ torch::Tensor sigmoid_focal_loss(const torch::Tensor& x, const torch::Tensor& t,
   return ce * one_minus_pt.pow(gamma) * (alpha * t + (1 - alpha) * (1 - t));
 }
 
+torch::Tensor pv_seg_loss(const torch::Tensor& logits, const torch::Tensor& targets, double pos_weight) {
+  if (!logits.sizes().equals(targets.sizes())) {
+    throw runtime_error("pv_seg loss", "logits " + c10::str(logits.sizes()) + " and targets " +
+                                           c10::str(targets.sizes()) + " differ");
+  }
+  const auto x = logits.to(torch::kFloat32);
+  const auto pw = torch::full({1}, pos_weight, x.options());
+  return torch::binary_cross_entropy_with_logits(x, targets.to(x.options()), {}, pw, at::Reduction::Mean);
+}
+
 LossTerms compute_loss(const torch::Tensor& logits_in, const torch::Tensor& points_in,
                        const std::vector<ViewTargets>& targets, const std::vector<std::string>& contexts,
                        const LossOptions& o, const std::vector<double>& bev_range) {

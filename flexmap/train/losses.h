@@ -35,6 +35,11 @@ LossTerms compute_loss(const torch::Tensor& logits, const torch::Tensor& points,
                        const std::vector<ViewTargets>& targets, const std::vector<std::string>& contexts,
                        const LossOptions& options, const std::vector<double>& bev_range);
 
+// The auxiliary perspective-view segmentation term (MapTRv2's SimpleLoss): BCE-with-logits with
+// pos_weight, mean over every cell of logits [B, S, K, H', W'] against targets of the same shape
+// in {0, 1}; the caller weights it by train.loss.pv_seg_weight and adds it to the total.
+torch::Tensor pv_seg_loss(const torch::Tensor& logits, const torch::Tensor& targets, double pos_weight);
+
 // Elementwise sigmoid focal loss of logits x against targets t in {0, 1} (same shape).
 torch::Tensor sigmoid_focal_loss(const torch::Tensor& x, const torch::Tensor& t, double gamma, double alpha);
 

@@ -42,12 +42,20 @@ struct LossOptions {
   TORCH_ARG(double, focal_alpha) = 0.25;
   TORCH_ARG(double, match_cls_cost) = 2.0;   // Hungarian cost weights (MapTR)
   TORCH_ARG(double, match_pts_cost) = 5.0;
+  // Auxiliary perspective-view segmentation (MapTRv2; needs model.aux_seg.pv_seg): weight 0 = off,
+  // BCE pos_weight, and the width in feature cells of the drawn elements (MapTRv2's pv_thickness).
+  TORCH_ARG(double, pv_seg_weight) = 0.0;
+  TORCH_ARG(double, pv_seg_pos_weight) = 1.0;
+  TORCH_ARG(int64_t, pv_seg_thickness) = 1;
 
  public:
   template <class V> void visit(V& v) {
     FLEXMAP_FIELDS(v, cls_weight, pts_weight, dir_weight, focal_gamma, focal_alpha, match_cls_cost,
-                   match_pts_cost)
+                   match_pts_cost, pv_seg_weight, pv_seg_pos_weight, pv_seg_thickness)
     v.check(focal_alpha() >= 0 && focal_alpha() <= 1, "focal_alpha", "must lie in [0, 1]");
+    v.check(pv_seg_weight() >= 0, "pv_seg_weight", "must be >= 0");
+    v.check(pv_seg_pos_weight() > 0, "pv_seg_pos_weight", "must be > 0");
+    v.check(pv_seg_thickness() >= 1, "pv_seg_thickness", "must be >= 1");
   }
 };
 

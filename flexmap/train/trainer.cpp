@@ -18,6 +18,7 @@
 #include "flexmap/train/losses.h"
 #include "flexmap/train/lr_schedule.h"
 #include "flexmap/train/optimizer.h"
+#include "flexmap/train/training_loss.h"
 
 namespace flexmap::train {
 namespace {
@@ -100,15 +101,20 @@ StepRecord Trainer::train_step(const TrainBatch& batch) {
     const CudaBf16Autocast autocast(to.bf16());  // forward only; the loss runs in fp32
     out = model_(batch.images.to(device_), batch.stream_ids.to(device_), batch.time_ids.to(device_));
   }
-  if (to.bf16()) out = {out.logits.to(torch::kFloat32), out.points.to(torch::kFloat32)};
+  if (to.bf16()) {
+    out.logits = out.logits.to(torch::kFloat32);
+    out.points = out.points.to(torch::kFloat32);
+    if (out.pv_seg.defined()) out.pv_seg = out.pv_seg.to(torch::kFloat32);
+  }
   optimizer_->zero_grad();
   // Non-finite outputs would make the matcher's costs non-finite (an error there): count them as a
   // non-finite loss instead, so the step is skipped like any other.
   const bool finite_out = out.logits.isfinite().all().item<bool>() && out.points.isfinite().all().item<bool>();
   r.loss = std::numeric_limits<double>::quiet_NaN();
   if (finite_out) {
-    const auto terms = compute_loss(out.logits, out.points, batch.targets, batch.contexts, to.loss(),
-                                    options_.data().gt().bev_range());
+    const auto step_loss = training_loss(out, batch, options_);
+    const auto& terms = step_loss.terms;
+    r.pv_seg = step_loss.pv_seg;
     r.loss = terms.total.item<double>();
     r.cls = terms.cls;
     r.pts = terms.pts;
@@ -144,6 +150,7 @@ void Trainer::log_record(const StepRecord& r) {
                       {"grad_norm", r.grad_norm}, {"data_s", r.data_s}, {"step_s", r.step_s},
                       {"peak_rss_gib", r.peak_rss_gib}, {"frames", r.frames}, {"num_gt", r.num_gt},
                       {"camera_config", r.camera_config}, {"T", r.num_frames}, {"skipped", r.skipped}};
+  if (options_.train().loss().pv_seg_weight() > 0) j["pv_seg"] = r.pv_seg;
   std::ofstream out((std::filesystem::path(work_dir_) / "train_log.jsonl").string(), std::ios::app);
   out << j.dump() << "\n";
 }
@@ -169,10 +176,8 @@ std::string Trainer::run(int64_t until_step) {
   so.frames_per_batch = to.frames_per_batch();
   so.seed = static_cast<uint64_t>(options_.run().seed());
   data::DynamicBatchSampler sampler(options_.data().camera_configs(), so, dataset_->size(), dataset_->frames_per_scene());
-  LoaderOptions lo;
+  auto lo = loader_options(options_, *model_);
   lo.num_workers = to.num_workers();
-  lo.num_points = options_.data().gt().num_points();
-  lo.bev_range = options_.data().gt().bev_range();
   BatchLoader loader(dataset_, sampler, lo, step_);
 
   ProgressOptions po;
@@ -204,10 +209,11 @@ std::string Trainer::run(int64_t until_step) {
     progress.advance();
     if (step_ % to.log_interval() == 0 || step_ == last) {
       const double n = static_cast<double>(window_steps);
-      spdlog::info("step {}/{} loss {:.4f} (last layer: cls {} pts {} dir {}) lr {:.3e} grad_norm {:.2f} data {:.3f}s "
+      const std::string seg = to.loss().pv_seg_weight() > 0 ? fmt::format(" pv_seg {:.4f}", r.pv_seg) : "";
+      spdlog::info("step {}/{} loss {:.4f} (last layer: cls {} pts {} dir {}{}) lr {:.3e} grad_norm {:.2f} data {:.3f}s "
                    "step {:.3f}s peak_rss {:.2f} GiB [{} T={}, {} frames]",
                    step_, last, window_n ? window_loss / static_cast<double>(window_n) : NAN, format_terms(r.cls),
-                   format_terms(r.pts), format_terms(r.dir), r.lr, r.grad_norm, window_data / n, window_step / n,
+                   format_terms(r.pts), format_terms(r.dir), seg, r.lr, r.grad_norm, window_data / n, window_step / n,
                    r.peak_rss_gib, r.camera_config, r.num_frames, r.frames);
       window_loss = window_data = window_step = 0;
       window_n = window_steps = 0;

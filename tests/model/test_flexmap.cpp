@@ -173,3 +173,46 @@ TEST_CASE("FlexMap tiny preset from the shipped config runs six views at 112 x 1
   CHECK(out.points.sizes() == torch::IntArrayRef({mo.decoder().num_layers(), 1, 6, mo.decoder().num_instances(),
                                                   mo.decoder().num_points(), 2}));
 }
+
+TEST_CASE("FlexMap auxiliary pv_seg head: keys, training-only output, gradients", "[model][flexmap]") {
+  torch::manual_seed(0);
+  auto o = small_options();
+  const auto plain = names(*FlexMap(o));
+  CHECK(!any_with_prefix(plain, "aux_pv_seg."));
+  o.aux_seg().pv_seg(true).num_classes(3);
+  FlexMap model(o);
+  const auto with_head = names(*model);
+  // Exactly the head's keys are added: Conv3x3 without bias (0.weight), Conv1x1 (2.weight, 2.bias).
+  std::set<std::string> added;
+  for (const auto& k : with_head) {
+    if (plain.count(k) == 0) added.insert(k);
+  }
+  CHECK(added == std::set<std::string>{"aux_pv_seg.0.weight", "aux_pv_seg.2.weight", "aux_pv_seg.2.bias"});
+  const auto images = torch::rand({1, 2, 3, 42, 84});
+  const auto ids = time_major_ids(2, 1);
+  model->train();
+  const auto out = model->forward(images, ids.stream_ids, ids.time_ids);
+  REQUIRE(out.pv_seg.defined());
+  const auto hw = model->fusion->output_size(42, 84);
+  CHECK(out.pv_seg.sizes().vec() == std::vector<int64_t>{1, 2, 3, hw[0], hw[1]});
+  out.pv_seg.sum().backward();
+  // The segmentation gradient reaches the features the decoder samples, back to the fusion.
+  for (const auto& p : model->named_parameters()) {
+    if (p.key().rfind("fusion.scratch.output_conv1", 0) == 0 || p.key().rfind("aux_pv_seg.", 0) == 0) {
+      INFO(p.key());
+      REQUIRE(p.value().grad().defined());
+      CHECK(p.value().grad().abs().sum().item<double>() > 0);
+    }
+  }
+  model->eval();
+  torch::NoGradGuard ng;
+  CHECK(!model->forward(images, ids.stream_ids, ids.time_ids).pv_seg.defined());
+  // Config rules: a class count of neither 1 nor decoder.num_classes, and a pv_seg loss without
+  // the head, are config errors naming the key.
+  CHECK_THROWS_WITH(flexmap::load_experiment_config("configs/smoke.yaml",
+                                                    {"model.aux_seg.pv_seg=true", "model.aux_seg.num_classes=2"}),
+                    Catch::Contains("aux_seg.num_classes"));
+  CHECK_THROWS_WITH(flexmap::load_experiment_config("configs/smoke.yaml",
+                                                    {"model.aux_seg.pv_seg=false", "train.loss.pv_seg_weight=1"}),
+                    Catch::Contains("train.loss.pv_seg_weight"));
+}

@@ -5,6 +5,7 @@ flexmap_test(train TORCH
   test_losses.cpp
   test_optimizer.cpp
   test_lr_schedule.cpp
+  test_pv_seg.cpp
   test_batch_loader.cpp
   test_trainer.cpp
   test_predict.cpp
