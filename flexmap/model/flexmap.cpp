@@ -74,9 +74,8 @@ FlexMapOutput FlexMapImpl::forward_timed(const torch::Tensor& images, const torc
   if (times) times->decoder += seconds_since(clock);
   torch::Tensor pv_seg;
   if (aux_pv_seg && is_training()) {
-    const auto f = features.flatten(0, 1);                                   // [B*S, C, H', W']
-    pv_seg = aux_pv_seg->forward(f).reshape({features.size(0), features.size(1), -1, f.size(2), f.size(3)});
-    // pv_seg [B, S, classes, H', W']
+    const auto f = features.flatten(0, 1);  // [B*S, C, H', W']
+    pv_seg = aux_pv_seg->forward(f).reshape({features.size(0), features.size(1), -1, f.size(2), f.size(3)});  // [B, S, K, H', W']
   }
   return {decoded.logits, decoded.points, pv_seg};
 }

@@ -5,6 +5,7 @@
 // `thickness` cells wide on a grid the size of the decoder's feature map. Camera parameters are
 // used here only, for the loss; the model never sees them.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <torch/torch.h>

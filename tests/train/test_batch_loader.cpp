@@ -2,6 +2,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/train/batch_loader.h"
+#include "flexmap/train/pv_seg_targets.h"
 #include "train_test_support.h"
 
 using namespace flexmap;
@@ -50,6 +51,14 @@ TEST_CASE("a training batch is time-major with the latest frame last", "[train][
                             .permute({2, 0, 1}).to(torch::kFloat32) / 255.0;
   CHECK(torch::allclose(b.images[1][3], expected, 0, 1e-6));
   CHECK(b.targets[7].num_gt() == static_cast<int64_t>(sample.views[1].gt.size()));
+  CHECK(!b.pv_seg.defined());  // no pv_seg targets unless asked for
+  // With pv_seg targets: one mask per view, in the batch's order, as pv_seg_mask draws it.
+  lo.pv_seg_size = {8, 14};
+  const auto with_seg = build_batch(*ds, plan, lo);
+  REQUIRE(with_seg.pv_seg.defined());
+  CHECK(with_seg.pv_seg.sizes() == torch::IntArrayRef({2, 4, 3, 8, 14}));
+  CHECK(torch::equal(with_seg.pv_seg[1][3], pv_seg_mask(sample.views[1].gt, sample.views[1].camera, 8, 14, 3, 1, "t")));
+  CHECK(with_seg.pv_seg.sum().item<double>() > 0);
 }
 
 TEST_CASE("the prefetching loader returns the batches of a synchronous one in step order", "[train][loader]") {
