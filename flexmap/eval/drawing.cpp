@@ -88,8 +88,6 @@ cv::Mat draw_camera_view(const ResultFrame& gt, const ResultFrame* pred, const c
   } else {
     cv::resize(image, img, size);
   }
-  const Pose2 v2e = view_to_ego(cam);
-  const geometry::Rigid3 ego_to_cam = cam.cam_to_ego.inverse();
   auto draw = [&](const ResultFrame& f, bool is_pred) {
     for (const ResultElement& e : f.elements) {
       if (is_pred && e.score < s.score_threshold) continue;
@@ -98,18 +96,14 @@ cv::Mat draw_camera_view(const ResultFrame& gt, const ResultFrame* pred, const c
                                           ? geometry::resample_by_length(e.points, 100)
                                           : e.points;
       const cv::Scalar c = is_pred ? class_colour(e.cls) : pale(class_colour(e.cls));
-      std::optional<cv::Point> prev;
-      for (const auto& p : line) {
-        const Eigen::Vector2d q = v2e.apply(p);
-        const auto px = geometry::project(cam.intrinsics, ego_to_cam.apply(Eigen::Vector3d(q.x(), q.y(), 0.0)), 0.5);
-        if (!px) {
-          prev.reset();
-          continue;
+      for (const auto& run : geometry::project_ground_points(cam, line, 0.5)) {
+        std::optional<cv::Point> prev;
+        for (const auto& px : run) {
+          const cv::Point pt(static_cast<int>(std::lround(std::clamp(px.x(), -1e4, 1e4))),
+                             static_cast<int>(std::lround(std::clamp(px.y(), -1e4, 1e4))));
+          if (prev) cv::line(img, *prev, pt, c, is_pred ? 2 : 5, cv::LINE_AA);
+          prev = pt;
         }
-        const cv::Point pt(static_cast<int>(std::lround(std::clamp(px->x(), -1e4, 1e4))),
-                           static_cast<int>(std::lround(std::clamp(px->y(), -1e4, 1e4))));
-        if (prev) cv::line(img, *prev, pt, c, is_pred ? 2 : 5, cv::LINE_AA);
-        prev = pt;
       }
     }
   };

@@ -89,6 +89,26 @@ Eigen::Vector2d view_forward_ego(const CameraModel& camera) {
   return f_xy.normalized();
 }
 
+std::vector<std::vector<Eigen::Vector2d>> project_ground_points(const CameraModel& camera, const Polyline& view_points,
+                                                                double min_depth) {
+  const Eigen::Matrix2d view_to_ego = ego_to_view(camera).transpose();
+  const Rigid3 ego_to_cam = camera.cam_to_ego.inverse();
+  std::vector<std::vector<Eigen::Vector2d>> runs;
+  bool open = false;  // the last point was visible: it continues runs.back()
+  for (const auto& p : view_points) {
+    const Eigen::Vector2d q = view_to_ego * p;
+    const auto px = project(camera.intrinsics, ego_to_cam.apply(Eigen::Vector3d(q.x(), q.y(), 0.0)), min_depth);
+    if (!px) {
+      open = false;
+      continue;
+    }
+    if (!open) runs.emplace_back();
+    runs.back().push_back(*px);
+    open = true;
+  }
+  return runs;
+}
+
 Eigen::Matrix2d ego_to_view(const CameraModel& camera) {
   const Eigen::Vector2d f = view_forward_ego(camera);  // view +y in ego coordinates
   const Eigen::Vector2d r(f.y(), -f.x());             // view +x: f rotated by -90 deg

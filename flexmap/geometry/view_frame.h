@@ -58,4 +58,11 @@ Eigen::Matrix2d ego_to_view(const CameraModel& camera);
 // Yaw (rad) of the view frame's +y axis in the ego frame: 0 for a front camera, pi for a rear one.
 double view_yaw(const CameraModel& camera);
 
+// Pixels (u, v) of view-frame ground points (x, y, z = 0; m) in the camera's image, as runs of
+// consecutive points that lie more than min_depth (m) in front of the camera: a point closer or
+// behind ends a run and is dropped. Pixels may lie outside the image. Densify long segments first
+// (resample_by_length) so that they bend correctly near the camera.
+std::vector<std::vector<Eigen::Vector2d>> project_ground_points(const CameraModel& camera, const Polyline& view_points,
+                                                                double min_depth);
+
 }  // namespace flexmap::geometry

@@ -27,8 +27,6 @@ torch::Tensor pv_seg_mask(const std::vector<geometry::ViewElement>& elements, co
   }
   const auto& k = camera.intrinsics;
   const double sx = static_cast<double>(width) / k.width, sy = static_cast<double>(height) / k.height;
-  const Eigen::Matrix2d view_to_ego = geometry::ego_to_view(camera).transpose();
-  const geometry::Rigid3 ego_to_cam = camera.cam_to_ego.inverse();
   std::vector<cv::Mat> planes;
   for (int64_t c = 0; c < num_classes; ++c) planes.emplace_back(static_cast<int>(height), static_cast<int>(width), CV_8UC1, cv::Scalar(0));
   for (const auto& e : elements) {
@@ -40,19 +38,15 @@ torch::Tensor pv_seg_mask(const std::vector<geometry::ViewElement>& elements, co
     if (!(length > 0)) continue;
     cv::Mat& plane = planes[static_cast<size_t>(num_classes == 1 ? 0 : e.cls)];
     const auto n = std::max<int64_t>(2, static_cast<int64_t>(std::ceil(length / kSpacing)) + 1);
-    std::optional<cv::Point> prev;
-    for (const auto& p : geometry::resample_by_length(e.points, n, context)) {
-      const Eigen::Vector2d q = view_to_ego * p;
-      const auto px = geometry::project(k, ego_to_cam.apply(Eigen::Vector3d(q.x(), q.y(), 0.0)), kMinDepth);
-      if (!px) {
-        prev.reset();
-        continue;
+    for (const auto& run : geometry::project_ground_points(camera, geometry::resample_by_length(e.points, n, context), kMinDepth)) {
+      std::optional<cv::Point> prev;
+      for (const auto& px : run) {
+        // Pixel edges -> cell centres: cell i spans [i, i + 1) of the scaled image.
+        const double u = std::clamp(px.x() * sx - 0.5, -1e4, 1e4), v = std::clamp(px.y() * sy - 0.5, -1e4, 1e4);
+        const cv::Point pt(static_cast<int>(std::lround(u * (1 << kShift))), static_cast<int>(std::lround(v * (1 << kShift))));
+        if (prev) cv::line(plane, *prev, pt, cv::Scalar(1), thickness, cv::LINE_8, kShift);
+        prev = pt;
       }
-      // Pixel edges -> cell centres: cell i spans [i, i + 1) of the scaled image.
-      const double u = std::clamp(px->x() * sx - 0.5, -1e4, 1e4), v = std::clamp(px->y() * sy - 0.5, -1e4, 1e4);
-      const cv::Point pt(static_cast<int>(std::lround(u * (1 << kShift))), static_cast<int>(std::lround(v * (1 << kShift))));
-      if (prev) cv::line(plane, *prev, pt, cv::Scalar(1), thickness, cv::LINE_8, kShift);
-      prev = pt;
     }
   }
   auto out = torch::empty({num_classes, height, width}, torch::kFloat32);

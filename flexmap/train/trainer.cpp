@@ -15,7 +15,6 @@
 #include "flexmap/core/progress.h"
 #include "flexmap/train/autocast.h"
 #include "flexmap/train/checkpoint.h"
-#include "flexmap/train/losses.h"
 #include "flexmap/train/lr_schedule.h"
 #include "flexmap/train/optimizer.h"
 #include "flexmap/train/training_loss.h"

@@ -93,3 +93,19 @@ TEST_CASE("clip_convex cuts a convex polygon by a half-plane", "[geometry][view]
   CHECK(signed_area(half) == Approx(2).margin(kTol));
   CHECK(clip_convex(square, HalfPlane{{1, 0}, 5}).empty());
 }
+
+TEST_CASE("project_ground_points gives the pixels of ground points as runs in front of the camera",
+          "[geometry][view]") {
+  // A rear camera 1.5 m up at the ego origin, f = 400, principal point (400, 300): the view frame's
+  // +y is its optical axis, so view (x, y) lies x m right of and y m ahead of the camera.
+  const auto cam = make_camera("CAM_BACK", M_PI, {0, 0, 1.5});
+  const auto runs = project_ground_points(cam, {{0, 10}, {2, 20}, {0, -5}, {0, 0.2}, {-1, 5}, {1, 4}}, 0.5);
+  REQUIRE(runs.size() == 2);  // (0, -5) is behind, (0, 0.2) too close: they end the first run
+  REQUIRE(runs[0].size() == 2);
+  REQUIRE(runs[1].size() == 2);
+  CHECK(std::abs(runs[0][0].x() - 400) < 1e-9);
+  CHECK(std::abs(runs[0][0].y() - (300 + 400 * 1.5 / 10)) < 1e-9);
+  CHECK(std::abs(runs[0][1].x() - (400 + 400 * 2.0 / 20)) < 1e-9);  // right of the axis -> larger u
+  CHECK(std::abs(runs[1][1].y() - (300 + 400 * 1.5 / 4)) < 1e-9);
+  CHECK(project_ground_points(cam, {}, 0.5).empty());
+}
