@@ -2,7 +2,7 @@
 # mixed camera configurations (every configuration of DESIGN.md section 3, T in {1, 2}), then
 # evaluated per view on 200 held-out validation samples (other seeds) for front, back,
 # front_back and all6 (README, first command). Measured on 2 idle cores: 27 min of training
-# (0.71 s per 6-frame step), 2 min of evaluation (docs/training.md).
+# (0.77 s per 6-frame step), 2.3 min of evaluation (docs/training.md).
 _base_: [_base_/model/flexmap_tiny.yaml, _base_/data/synthetic.yaml, _base_/train/paper.yaml]
 model:
   geometry:
@@ -14,10 +14,14 @@ run:
   seed: 0
   num_threads: 2
 data:
+  # The lower part of a 165 x 294 image: the top crop drops the sky rows (the level horizon is at
+  # row 8), so the ground gets 1.5x the resolution of a 112 x 196 image for about the same tokens.
+  image_size: [84, 294]
   synthetic:
     num_val_samples: 200
+    principal_row: 0.1
 train:
-  max_iters: 2300
+  max_iters: 2100
   frames_per_batch: 6
   camera_configs: [front, back, front_back, all6, front3, back3, sides, four]
   num_frames: [1, 2]
@@ -26,7 +30,7 @@ train:
   eval_interval: 0
   num_workers: 1
   loss:
-    pv_seg_weight: 2.0      # MapTRv2's weight
+    pv_seg_weight: 20.0     # MapTRv2: 2.0; 20 lets the features learn the lines (docs/training.md)
   optimizer:
     lr: 3.0e-4              # measured: 8e-4 plateaued at loss ~5.5 until the cosine brought it below 2e-4
     warmup_iters: 60

@@ -9,6 +9,7 @@ flexmap_area(training TORCH
     optimizer.cpp
     lr_schedule.cpp
     pv_seg_targets.cpp
+    class_ce_loss.cpp
     batch_loader.cpp
     checkpoint.cpp
     training_loss.cpp

@@ -81,8 +81,17 @@ LossTerms compute_loss(const torch::Tensor& logits_in, const torch::Tensor& poin
   const auto cls = sigmoid_focal_loss(logits, cls_target.to(device), o.focal_gamma(), o.focal_alpha())
                        .sum({2, 3}) * norm;
   torch::Tensor pts = torch::zeros({L, V}, logits.options()), dir = pts;
+  terms.matched.L = L;
+  terms.matched.V = V;
+  terms.matched.N = N;
+  terms.matched.G = G;
+  terms.matched.O = O;
+  terms.matched.norm = norm;
   if (!flat_pred.empty()) {
     const auto idx_pred = to_device(flat_pred), idx_gt = to_device(flat_gt), idx_group = to_device(group);
+    terms.matched.pred = idx_pred;
+    terms.matched.gt = idx_gt;
+    terms.matched.group = idx_group;
     const auto pred = points.reshape({L * V * N, P, 2}).index_select(0, idx_pred);      // [M, P, 2]
     const auto gt = bt.orderings.reshape({V * G * O, P, 2}).index_select(0, idx_gt);    // [M, P, 2]
     const auto l1 = (pred - gt).abs().sum({1, 2});                                      // [M]

@@ -47,15 +47,18 @@ struct LossOptions {
   TORCH_ARG(double, pv_seg_weight) = 0.0;
   TORCH_ARG(double, pv_seg_pos_weight) = 1.0;
   TORCH_ARG(int64_t, pv_seg_thickness) = 1;
+  // Auxiliary softmax cross-entropy over the classes of matched queries (class_ce_loss.h): 0 = off.
+  TORCH_ARG(double, class_ce_weight) = 0.0;
 
  public:
   template <class V> void visit(V& v) {
     FLEXMAP_FIELDS(v, cls_weight, pts_weight, dir_weight, focal_gamma, focal_alpha, match_cls_cost,
-                   match_pts_cost, pv_seg_weight, pv_seg_pos_weight, pv_seg_thickness)
+                   match_pts_cost, pv_seg_weight, pv_seg_pos_weight, pv_seg_thickness, class_ce_weight)
     v.check(focal_alpha() >= 0 && focal_alpha() <= 1, "focal_alpha", "must lie in [0, 1]");
     v.check(pv_seg_weight() >= 0, "pv_seg_weight", "must be >= 0");
     v.check(pv_seg_pos_weight() > 0, "pv_seg_pos_weight", "must be > 0");
     v.check(pv_seg_thickness() >= 1, "pv_seg_thickness", "must be >= 1");
+    v.check(class_ce_weight() >= 0, "class_ce_weight", "must be >= 0");
   }
 };
 

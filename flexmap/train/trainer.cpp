@@ -114,6 +114,7 @@ StepRecord Trainer::train_step(const TrainBatch& batch) {
     const auto step_loss = training_loss(out, batch, options_);
     const auto& terms = step_loss.terms;
     r.pv_seg = step_loss.pv_seg;
+    r.class_ce = step_loss.class_ce;
     r.loss = terms.total.item<double>();
     r.cls = terms.cls;
     r.pts = terms.pts;
@@ -150,6 +151,7 @@ void Trainer::log_record(const StepRecord& r) {
                       {"peak_rss_gib", r.peak_rss_gib}, {"frames", r.frames}, {"num_gt", r.num_gt},
                       {"camera_config", r.camera_config}, {"T", r.num_frames}, {"skipped", r.skipped}};
   if (options_.train().loss().pv_seg_weight() > 0) j["pv_seg"] = r.pv_seg;
+  if (options_.train().loss().class_ce_weight() > 0) j["class_ce"] = r.class_ce;
   std::ofstream out((std::filesystem::path(work_dir_) / "train_log.jsonl").string(), std::ios::app);
   out << j.dump() << "\n";
 }
@@ -208,11 +210,12 @@ std::string Trainer::run(int64_t until_step) {
     progress.advance();
     if (step_ % to.log_interval() == 0 || step_ == last) {
       const double n = static_cast<double>(window_steps);
-      const std::string seg = to.loss().pv_seg_weight() > 0 ? fmt::format(" pv_seg {:.4f}", r.pv_seg) : "";
+      const std::string aux = (to.loss().pv_seg_weight() > 0 ? fmt::format(" pv_seg {:.4f}", r.pv_seg) : "") +
+                              (to.loss().class_ce_weight() > 0 ? fmt::format(" class_ce {:.4f}", r.class_ce) : "");
       spdlog::info("step {}/{} loss {:.4f} (last layer: cls {} pts {} dir {}{}) lr {:.3e} grad_norm {:.2f} data {:.3f}s "
                    "step {:.3f}s peak_rss {:.2f} GiB [{} T={}, {} frames]",
                    step_, last, window_n ? window_loss / static_cast<double>(window_n) : NAN, format_terms(r.cls),
-                   format_terms(r.pts), format_terms(r.dir), seg, r.lr, r.grad_norm, window_data / n, window_step / n,
+                   format_terms(r.pts), format_terms(r.dir), aux, r.lr, r.grad_norm, window_data / n, window_step / n,
                    r.peak_rss_gib, r.camera_config, r.num_frames, r.frames);
       window_loss = window_data = window_step = 0;
       window_n = window_steps = 0;

@@ -24,6 +24,7 @@ struct StepRecord {
   double loss = 0;
   std::vector<double> cls, pts, dir;  // per decoder layer
   double pv_seg = 0;                  // auxiliary pv_seg term (unweighted), when trained
+  double class_ce = 0;                // auxiliary class cross-entropy of matched queries (unweighted)
   double lr = 0, grad_norm = 0;
   double data_s = 0, step_s = 0;      // waiting for the batch / forward + backward + update
   double peak_rss_gib = 0;

@@ -1,6 +1,7 @@
 #include "flexmap/train/training_loss.h"
 
 #include "flexmap/core/error.h"
+#include "flexmap/train/class_ce_loss.h"
 
 namespace flexmap::train {
 
@@ -15,6 +16,11 @@ StepLoss training_loss(const model::FlexMapOutput& out, const TrainBatch& batch,
     const auto seg = pv_seg_loss(out.pv_seg, batch.pv_seg.to(out.pv_seg.device()), lo.pv_seg_pos_weight());
     r.pv_seg = seg.item<double>();
     r.terms.total = r.terms.total + lo.pv_seg_weight() * seg;
+  }
+  if (lo.class_ce_weight() > 0) {
+    const auto ce = class_ce_loss(out.logits, r.terms.matched, batch.targets);
+    r.class_ce = ce.item<double>();
+    r.terms.total = r.terms.total + lo.class_ce_weight() * ce;
   }
   return r;
 }

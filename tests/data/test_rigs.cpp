@@ -42,6 +42,27 @@ TEST_CASE("rig intrinsics scale with the image size", "[data][synthetic]") {
   CHECK(small.intrinsics.fx == small.intrinsics.fy);
 }
 
+TEST_CASE("principal_row places the principal point: a top crop of a taller image", "[data][synthetic]") {
+  SyntheticOptions o;
+  const auto c = rig_cameras(o).front();  // level CAM_FRONT, 70 deg HFOV
+  const auto tall = make_camera(c, 168, 294), cropped = make_camera(c, 84, 294, 0.0);
+  CHECK(cropped.intrinsics.cy == 0.0);
+  CHECK(cropped.intrinsics.fx == tall.intrinsics.fx);
+  // A ground point 20 m ahead lies on the same row below the principal point in both: the cropped
+  // image is the tall one's lower half.
+  const Eigen::Vector3d ahead(20.0 + 1.70, 0.0, 0.0);
+  const auto row = [&](const flexmap::geometry::CameraModel& cam) {
+    const Eigen::Vector3d p = cam.cam_to_ego.inverse().apply(ahead);
+    return cam.intrinsics.fy * p.y() / p.z() + cam.intrinsics.cy;
+  };
+  CHECK(row(cropped) == Approx(row(tall) - 84.0).margin(1e-9));
+  CHECK(row(cropped) == Approx(tall.intrinsics.fy * 1.51 / 20.0).margin(1e-9));
+  o.principal_row(0.2);
+  Rng rng(3);
+  CHECK(make_scene_rig(o, 84, 294, rng)[0].intrinsics.cy == Approx(0.2 * 84));
+  CHECK_THROWS_AS(make_camera(c, 84, 294, 1.5), flexmap::Error);
+}
+
 TEST_CASE("the AV2-like rig has the seven ring cameras", "[data][synthetic]") {
   SyntheticOptions o;
   o.rig("av2_7");

@@ -13,7 +13,8 @@ TEST_CASE("the shipped synthetic config sets data.synthetic", "[data][synthetic]
   const auto& s = cfg.options.data().synthetic();
   CHECK(s.rig() == "nuscenes6");
   CHECK(s.frames_per_scene() >= 2);
-  CHECK(cfg.options.data().image_size() == std::vector<int64_t>{112, 196});
+  CHECK(cfg.options.data().image_size() == std::vector<int64_t>{84, 294});
+  CHECK(s.principal_row() == Approx(0.1));  // the top crop of the smoke run
 }
 
 TEST_CASE("bad synthetic options are config errors naming the key", "[data][synthetic]") {

@@ -161,7 +161,7 @@ TEST_CASE("FlexMap is deterministic for a seed", "[model][flexmap]") {
   CHECK(!torch::equal(a.points, c.points));
 }
 
-TEST_CASE("FlexMap tiny preset from the shipped config runs six views at 112 x 196", "[model][flexmap]") {
+TEST_CASE("FlexMap tiny preset from the shipped config runs six views at its image size", "[model][flexmap]") {
   const auto cfg = flexmap::load_experiment_config("configs/smoke.yaml");
   const auto& mo = cfg.options.model();
   torch::manual_seed(0);
@@ -169,7 +169,8 @@ TEST_CASE("FlexMap tiny preset from the shipped config runs six views at 112 x 1
   model->eval();
   torch::NoGradGuard ng;
   const auto ids = time_major_ids(6, 1);
-  const auto out = model(torch::rand({1, 6, 3, 112, 196}), ids.stream_ids, ids.time_ids);
+  const auto& size = cfg.options.data().image_size();  // [84, 294]
+  const auto out = model(torch::rand({1, 6, 3, size[0], size[1]}), ids.stream_ids, ids.time_ids);
   CHECK(out.points.sizes() == torch::IntArrayRef({mo.decoder().num_layers(), 1, 6, mo.decoder().num_instances(),
                                                   mo.decoder().num_points(), 2}));
 }

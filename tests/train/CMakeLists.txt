@@ -6,6 +6,7 @@ flexmap_test(train TORCH
   test_optimizer.cpp
   test_lr_schedule.cpp
   test_pv_seg.cpp
+  test_class_ce_loss.cpp
   test_batch_loader.cpp
   test_trainer.cpp
   test_predict.cpp

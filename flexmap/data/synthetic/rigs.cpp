@@ -38,8 +38,12 @@ std::vector<SyntheticCameraOptions> rig_cameras(const SyntheticOptions& options)
   throw config_error("config", "data.synthetic.rig", "unknown rig '" + options.rig() + "'");
 }
 
-geometry::CameraModel make_camera(const SyntheticCameraOptions& c, int64_t height, int64_t width) {
+geometry::CameraModel make_camera(const SyntheticCameraOptions& c, int64_t height, int64_t width,
+                                  double principal_row) {
   if (height <= 0 || width <= 0) throw input_error(c.name(), "image size must be positive");
+  if (!(principal_row >= 0.0 && principal_row <= 1.0)) {
+    throw input_error(c.name(), "principal_row must be in [0, 1], got " + std::to_string(principal_row));
+  }
   geometry::CameraModel model;
   model.name = c.name();
   auto& k = model.intrinsics;
@@ -47,7 +51,7 @@ geometry::CameraModel make_camera(const SyntheticCameraOptions& c, int64_t heigh
   k.height = static_cast<double>(height);
   k.fx = k.fy = 0.5 * k.width / std::tan(0.5 * c.hfov_deg() * kDeg);
   k.cx = 0.5 * k.width;
-  k.cy = 0.5 * k.height;
+  k.cy = principal_row * k.height;
   // OpenCV axes of a level front camera in the ego frame: x right -> -y, y down -> -z, z fwd -> +x.
   Eigen::Matrix3d opencv_to_front;
   opencv_to_front << 0, 0, 1, -1, 0, 0, 0, -1, 0;
@@ -72,7 +76,7 @@ std::vector<geometry::CameraModel> make_scene_rig(const SyntheticOptions& option
     pos[2] += dz;
     c.position(pos);
     c.pitch_deg(c.pitch_deg() + rng.uniform(-options.pitch_jitter_deg(), options.pitch_jitter_deg()));
-    rig.push_back(make_camera(c, height, width));
+    rig.push_back(make_camera(c, height, width, options.principal_row()));
   }
   return rig;
 }

@@ -1,7 +1,7 @@
 #pragma once
 // Camera rigs of the synthetic world. Every camera is a level-ish pinhole with square pixels; the
 // intrinsics follow the configured image size [H, W]: fx = fy = (W / 2) / tan(hfov / 2), principal
-// point at the image centre. All cameras of a rig share the image size (the model stacks them).
+// point at column W / 2 and row principal_row * H (data.synthetic.principal_row, default the centre). All cameras of a rig share the image size (the model stacks them).
 //   nuscenes6: CAM_FRONT, CAM_FRONT_LEFT, CAM_FRONT_RIGHT, CAM_BACK, CAM_BACK_LEFT, CAM_BACK_RIGHT at
 //              the approximate nuScenes yaws 0, 55, -55, 180, 110, -110 deg, 70 deg HFOV (back 110),
 //              about 1.5 m high;
@@ -23,11 +23,12 @@ namespace flexmap::data::synthetic {
 // an unknown rig name.
 std::vector<SyntheticCameraOptions> rig_cameras(const SyntheticOptions& options);
 
-// One pinhole camera for an image of height x width px.
-geometry::CameraModel make_camera(const SyntheticCameraOptions& camera, int64_t height, int64_t width);
+// One pinhole camera for an image of height x width px, principal point at row principal_row * height.
+geometry::CameraModel make_camera(const SyntheticCameraOptions& camera, int64_t height, int64_t width,
+                                  double principal_row = 0.5);
 
 // The rig of one scene: the named rig with its height and pitch jittered by the scene's RNG
-// (height_jitter, pitch_jitter_deg).
+// (height_jitter, pitch_jitter_deg) and its principal point row.
 std::vector<geometry::CameraModel> make_scene_rig(const SyntheticOptions& options, int64_t height, int64_t width,
                                                   Rng& rng);
 

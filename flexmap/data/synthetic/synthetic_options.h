@@ -103,13 +103,17 @@ struct SyntheticOptions {
   TORCH_ARG(double, pitch_jitter_deg) = 1.0;    // per-scene camera pitch change, +- deg
   TORCH_ARG(double, render_distance) = 70.0;    // ground farther than this (m) is fog
   TORCH_ARG(double, texel_size) = 0.0;          // ground texture resolution, m; 0 = from the image width
+  // Principal point row as a fraction of the image height (0.5 = the centre). Below 0.5 the image
+  // is the lower part of a taller one: a top crop that drops sky, as BEV pipelines crop the top rows.
+  TORCH_ARG(double, principal_row) = 0.5;
   TORCH_ARG(SyntheticWorldOptions, world) = {};
   TORCH_ARG(SyntheticPhotometricOptions, photometric) = {};
 
  public:
   template <class V> void visit(V& v) {
     FLEXMAP_FIELDS(v, seed, num_train_samples, num_val_samples, frames_per_scene, frame_interval, speed, rig,
-                   cameras, height_jitter, pitch_jitter_deg, render_distance, texel_size, world, photometric)
+                   cameras, height_jitter, pitch_jitter_deg, render_distance, texel_size, principal_row, world,
+                   photometric)
     v.check(seed() >= 0, "seed", "must be >= 0");
     v.check(num_train_samples() >= 0, "num_train_samples", "must be >= 0");
     v.check(num_val_samples() >= 0, "num_val_samples", "must be >= 0");
@@ -126,6 +130,7 @@ struct SyntheticOptions {
     v.check(render_distance() >= 10 && render_distance() <= 200, "render_distance", "must be in [10, 200] m");
     v.check(texel_size() == 0 || (texel_size() >= 0.01 && texel_size() <= 0.5), "texel_size",
             "must be 0 (automatic) or in [0.01, 0.5] m");
+    v.check(principal_row() >= 0.0 && principal_row() <= 1.0, "principal_row", "must be in [0, 1]");
   }
 };
 
