@@ -23,7 +23,7 @@
 namespace flexmap::train {
 
 // The matched (prediction, GT ordering) pairs of every (layer, view), flat, for auxiliary terms
-// that reuse the objective's matching (reference_targets.h).
+// that reuse the objective's matching (class_ce_loss.h).
 struct MatchedPairs {
   int64_t L = 0, V = 0, N = 0, G = 0, O = 0;  // layers, views (B*S), queries, padded GT and orderings
   torch::Tensor pred;    // [M] int64 index into L*V*N (layer-major)

@@ -1,7 +1,8 @@
 #pragma once
 // Camera rigs of the synthetic world. Every camera is a level-ish pinhole with square pixels; the
 // intrinsics follow the configured image size [H, W]: fx = fy = (W / 2) / tan(hfov / 2), principal
-// point at column W / 2 and row principal_row * H (data.synthetic.principal_row, default the centre). All cameras of a rig share the image size (the model stacks them).
+// point at column W / 2 and row principal_row * H (data.synthetic.principal_row, default the
+// centre). All cameras of a rig share the image size (the model stacks them).
 //   nuscenes6: CAM_FRONT, CAM_FRONT_LEFT, CAM_FRONT_RIGHT, CAM_BACK, CAM_BACK_LEFT, CAM_BACK_RIGHT at
 //              the approximate nuScenes yaws 0, 55, -55, 180, 110, -110 deg, 70 deg HFOV (back 110),
 //              about 1.5 m high;
