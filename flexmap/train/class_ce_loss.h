@@ -5,19 +5,15 @@
 // that separates them is small (the focal factor p^gamma of the wrong class). This term is a softmax
 // cross-entropy over the classes of each matched query only, so it trains which class an element
 // is without changing how the focal loss calibrates whether there is one.
-#include <vector>
-
 #include <torch/torch.h>
 
 #include "flexmap/train/losses.h"
-#include "flexmap/train/targets.h"
 
 namespace flexmap::train {
 
-// logits [L, B, S, N, C] raw; matched: compute_loss's pairs of the same step; targets [B*S]. Returns
+// logits [L, B, S, N, C] raw; matched: compute_loss's pairs (and GT labels) of the same step. Returns
 // 1/(S L) sum_{l, v} 1/max(1, n_v) sum over the pairs of (l, v) of -log softmax(logits)[class]
 // (differentiable; 0 when nothing matched).
-torch::Tensor class_ce_loss(const torch::Tensor& logits, const MatchedPairs& matched,
-                            const std::vector<ViewTargets>& targets);
+torch::Tensor class_ce_loss(const torch::Tensor& logits, const MatchedPairs& matched);
 
 }  // namespace flexmap::train

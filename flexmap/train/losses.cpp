@@ -87,6 +87,7 @@ LossTerms compute_loss(const torch::Tensor& logits_in, const torch::Tensor& poin
   terms.matched.G = G;
   terms.matched.O = O;
   terms.matched.norm = norm;
+  terms.matched.labels = bt.labels;
   if (!flat_pred.empty()) {
     const auto idx_pred = to_device(flat_pred), idx_gt = to_device(flat_gt), idx_group = to_device(group);
     terms.matched.pred = idx_pred;

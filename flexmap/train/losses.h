@@ -30,6 +30,7 @@ struct MatchedPairs {
   torch::Tensor gt;      // [M] int64 index into V*G*O
   torch::Tensor group;   // [M] int64 index into L*V
   torch::Tensor norm;    // [1, V] float 1 / max(1, #GT of the view)
+  torch::Tensor labels;  // [V, G] int64 class ids of the padded GT (gt / O indexes its flat form)
 };
 
 struct LossTerms {

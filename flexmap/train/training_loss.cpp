@@ -18,7 +18,7 @@ StepLoss training_loss(const model::FlexMapOutput& out, const TrainBatch& batch,
     r.terms.total = r.terms.total + lo.pv_seg_weight() * seg;
   }
   if (lo.class_ce_weight() > 0) {
-    const auto ce = class_ce_loss(out.logits, r.terms.matched, batch.targets);
+    const auto ce = class_ce_loss(out.logits, r.terms.matched);
     r.class_ce = ce.item<double>();
     r.terms.total = r.terms.total + lo.class_ce_weight() * ce;
   }

@@ -48,17 +48,14 @@ TEST_CASE("compute_loss reports its matched pairs in the layout class_ce_loss re
   auto good = torch::zeros({L, 1, 1, N, 3}), bad = good.clone();
   good.select(3, 2).select(3, 2).fill_(3.0);
   bad.select(3, 2).select(3, 0).fill_(3.0);
-  CHECK(class_ce_loss(good, m, {t}).item<double>() < 0.1);
-  CHECK(class_ce_loss(bad, m, {t}).item<double>() > 3.0);
+  CHECK(class_ce_loss(good, m).item<double>() < 0.1);
+  CHECK(class_ce_loss(bad, m).item<double>() > 3.0);
 }
 
 TEST_CASE("class_ce_loss is the softmax cross-entropy of the matched queries' classes", "[train][aux]") {
   // One view, N = 2 queries, one GT of class 2 matched to query 0 (ordering 0).
-  ViewTargets t;
-  t.labels = torch::tensor({int64_t{2}});
-  t.orderings = torch::zeros({1, 2, 2, 2});
-  t.valid = torch::ones({1, 2}, torch::kBool);
   MatchedPairs m;
+  m.labels = torch::tensor({int64_t{2}}).view({1, 1});
   m.L = 1;
   m.V = 1;
   m.N = 2;
@@ -69,7 +66,7 @@ TEST_CASE("class_ce_loss is the softmax cross-entropy of the matched queries' cl
   m.group = torch::tensor({int64_t{0}});
   m.norm = torch::ones({1, 1});
   auto logits = torch::tensor({1.0f, 0.0f, 2.0f, 5.0f, 5.0f, 5.0f}).view({1, 1, 1, 2, 3}).requires_grad_(true);
-  const auto loss = class_ce_loss(logits, m, {t});
+  const auto loss = class_ce_loss(logits, m);
   const double expected = -(2.0 - std::log(std::exp(1.0) + std::exp(0.0) + std::exp(2.0)));
   CHECK(loss.item<double>() == Approx(expected).epsilon(1e-6));
   loss.backward();
@@ -77,7 +74,7 @@ TEST_CASE("class_ce_loss is the softmax cross-entropy of the matched queries' cl
   CHECK(logits.grad()[0][0][0][0].sum().item<double>() == Approx(0.0).margin(1e-6));  // softmax: shift-invariant
   MatchedPairs none = m;
   none.pred = none.gt = none.group = torch::Tensor();
-  CHECK(class_ce_loss(logits, none, {t}).item<double>() == 0.0);
-  t.labels = torch::tensor({int64_t{3}});
-  CHECK_THROWS_AS(class_ce_loss(logits, m, {t}), flexmap::Error);
+  CHECK(class_ce_loss(logits, none).item<double>() == 0.0);
+  m.labels = torch::tensor({int64_t{3}}).view({1, 1});
+  CHECK_THROWS_AS(class_ce_loss(logits, m), flexmap::Error);
 }
