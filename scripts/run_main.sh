@@ -14,6 +14,10 @@ work_dir=${FLEXMAP_WORK_DIR:-work_dirs/smoke}
 # OpenMP threads that spin while waiting lose whole time slices when anything else runs on the
 # machine (20x slower steps measured on 2 busy cores); passive waiting costs nothing when idle.
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
+# OpenBLAS (Debian's libtorch) keeps its own thread pool beside torch's threads, and its idle
+# threads spin in sched_yield: one BLAS thread per caller cut 18 s of system time from 50 smoke
+# steps and made them 6 % shorter (0.80 -> 0.76 s per step).
+export OPENBLAS_NUM_THREADS=${OPENBLAS_NUM_THREADS:-1}
 
 "$bin/flexmap_env"
 "$bin/flexmap_train" --config configs/smoke.yaml --work-dir "$work_dir" "$@"

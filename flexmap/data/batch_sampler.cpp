@@ -1,5 +1,8 @@
 #include "flexmap/data/batch_sampler.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "flexmap/core/error.h"
 #include "flexmap/data/synthetic/random.h"
 
@@ -10,7 +13,17 @@ DynamicBatchSampler::DynamicBatchSampler(const CameraConfigMap& configs, const S
     : options_(o), dataset_size_(dataset_size), frames_per_scene_(frames_per_scene) {
   if (dataset_size < 1) throw config_error("", "data", "the training set is empty");
   if (frames_per_scene < 1) throw config_error("", "data", "frames per scene must be >= 1");
-  for (const auto& name : o.camera_configs) {
+  if (!o.config_weights.empty() && o.config_weights.size() != o.camera_configs.size()) {
+    throw config_error("", "train.camera_config_weights",
+                       std::to_string(o.config_weights.size()) + " weights for " +
+                           std::to_string(o.camera_configs.size()) + " camera configurations");
+  }
+  for (size_t k = 0; k < o.camera_configs.size(); ++k) {
+    const auto& name = o.camera_configs[k];
+    const double weight = o.config_weights.empty() ? 1.0 : o.config_weights[k];
+    if (!(weight >= 0) || !std::isfinite(weight)) {
+      throw config_error("", "train.camera_config_weights", "weight of '" + name + "' must be finite and >= 0");
+    }
     const auto it = configs.find(name);
     if (it == configs.end()) {
       std::string known;
@@ -20,18 +33,35 @@ DynamicBatchSampler::DynamicBatchSampler(const CameraConfigMap& configs, const S
     for (const auto t : o.num_frames) {
       const int64_t s = static_cast<int64_t>(it->second.size()) * t;
       if (t > frames_per_scene) continue;
-      if (s <= o.frames_per_batch && s <= o.max_frames_per_sequence) choices_.push_back({name, it->second, t});
+      const bool fits = s <= o.frames_per_batch && s <= o.max_frames_per_sequence;
+      if (fits && weight > 0) choices_.push_back({name, it->second, t, weight});
     }
   }
   if (choices_.empty()) {
     throw config_error("", "train.frames_per_batch",
-                       "no (camera configuration, T) pair fits " + std::to_string(o.frames_per_batch) + " frames per batch");
+                       "no (camera configuration, T) pair of weight > 0 fits " + std::to_string(o.frames_per_batch) +
+                           " frames per batch");
+  }
+  // Equal weights keep the plain uniform draw (the plans of runs made before weights existed).
+  bool equal = true;
+  for (const auto& c : choices_) equal = equal && c.weight == choices_.front().weight;
+  if (!equal) {
+    double sum = 0;
+    for (const auto& c : choices_) cumulative_.push_back(sum += c.weight);
   }
 }
 
 BatchPlan DynamicBatchSampler::plan(int64_t step) const {
   synthetic::Rng rng(synthetic::mix_seed({options_.seed, 0x5A4D504Cull, static_cast<uint64_t>(step)}));
-  const auto& c = choices_[static_cast<size_t>(rng.integer(0, static_cast<int64_t>(choices_.size()) - 1))];
+  size_t pick = 0;
+  if (cumulative_.empty()) {
+    pick = static_cast<size_t>(rng.integer(0, static_cast<int64_t>(choices_.size()) - 1));
+  } else {
+    const double u = rng.uniform(0.0, cumulative_.back());
+    pick = static_cast<size_t>(std::upper_bound(cumulative_.begin(), cumulative_.end(), u) - cumulative_.begin());
+    pick = std::min(pick, choices_.size() - 1);
+  }
+  const auto& c = choices_[pick];
   BatchPlan p;
   p.step = step;
   p.camera_config = c.name;

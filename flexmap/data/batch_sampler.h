@@ -2,7 +2,8 @@
 // Dynamic batch sampling (DESIGN.md 1.5): every step holds a fixed number of frames; the camera
 // configuration and the number of timesteps T are drawn per step, and the step holds
 // B = floor(frames_per_batch / S) sequences of S = V x T frames, all with the same
-// (configuration, T). Each step's plan is a pure function of (seed, step), so resuming at step k
+// (configuration, T), drawn with probability proportional to the configuration's weight (uniform
+// over the fitting pairs by default). Each step's plan is a pure function of (seed, step), so resuming at step k
 // continues exactly where an uninterrupted run would be, with no sampler state to save.
 #include <cstdint>
 #include <string>
@@ -24,6 +25,7 @@ struct BatchPlan {
 
 struct SamplerOptions {
   std::vector<std::string> camera_configs;  // names in `configs`
+  std::vector<double> config_weights;       // parallel to camera_configs; empty = all 1
   std::vector<int64_t> num_frames;          // choices of T
   int64_t frames_per_batch = 48;
   int64_t max_frames_per_sequence = 24;     // S never exceeds this (DESIGN: S in 2..24)
@@ -44,12 +46,14 @@ class DynamicBatchSampler {
     std::string name;
     std::vector<std::string> cameras;
     int64_t num_frames = 1;
+    double weight = 1.0;  // the configuration's weight: P(pair) = weight / sum of the weights
   };
-  // The (configuration, T) pairs drawn from, uniformly.
+  // The (configuration, T) pairs drawn from (configurations of weight 0 have none).
   const std::vector<Choice>& choices() const { return choices_; }
 
  private:
   std::vector<Choice> choices_;
+  std::vector<double> cumulative_;  // running sums of the choices' weights; empty when all are equal
   SamplerOptions options_;
   int64_t dataset_size_, frames_per_scene_;
 };

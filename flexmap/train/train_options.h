@@ -1,6 +1,7 @@
 #pragma once
 // Options of training (YAML node `train`): schedule, optimiser, objective weights, batching
 // (DESIGN.md 1.5). Defaults are the paper's.
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -66,6 +67,9 @@ struct TrainOptions {
   TORCH_ARG(int64_t, max_iters) = 1000;
   TORCH_ARG(int64_t, frames_per_batch) = 48;   // frames per device per step (dynamic batching)
   TORCH_ARG(std::vector<std::string>, camera_configs) = {"front", "back", "front_back", "all6"};
+  // Relative draw weight of each camera configuration, parallel to camera_configs (empty = all 1):
+  // a (configuration, T) pair is drawn with probability proportional to its configuration's weight.
+  TORCH_ARG(std::vector<double>, camera_config_weights) = {};
   TORCH_ARG(std::vector<int64_t>, num_frames) = {1};  // choices of T per batch
   TORCH_ARG(int64_t, log_interval) = 10;
   TORCH_ARG(int64_t, checkpoint_interval) = 500;
@@ -78,11 +82,20 @@ struct TrainOptions {
 
  public:
   template <class V> void visit(V& v) {
-    FLEXMAP_FIELDS(v, max_iters, frames_per_batch, camera_configs, num_frames, log_interval,
-                   checkpoint_interval, eval_interval, num_workers, max_non_finite, bf16, optimizer, loss)
+    FLEXMAP_FIELDS(v, max_iters, frames_per_batch, camera_configs, camera_config_weights, num_frames,
+                   log_interval, checkpoint_interval, eval_interval, num_workers, max_non_finite, bf16, optimizer, loss)
     v.check(max_iters() >= 1, "max_iters", "must be >= 1");
     v.check(frames_per_batch() >= 1, "frames_per_batch", "must be >= 1");
     v.check(!camera_configs().empty(), "camera_configs", "must name at least one camera configuration");
+    v.check(camera_config_weights().empty() || camera_config_weights().size() == camera_configs().size(),
+            "camera_config_weights", "must list one weight per entry of train.camera_configs (" +
+                                         std::to_string(camera_configs().size()) + "), or none");
+    bool positive = camera_config_weights().empty();
+    for (const auto w : camera_config_weights()) {
+      v.check(std::isfinite(w) && w >= 0, "camera_config_weights", "every weight must be finite and >= 0");
+      positive = positive || w > 0;
+    }
+    v.check(positive, "camera_config_weights", "at least one weight must be > 0");
     v.check(!num_frames().empty(), "num_frames", "must list at least one T");
     for (const auto t : num_frames()) v.check(t >= 1, "num_frames", "every T must be >= 1");
     v.check(log_interval() >= 1, "log_interval", "must be >= 1");

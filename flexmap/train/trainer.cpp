@@ -173,6 +173,7 @@ std::string Trainer::run(int64_t until_step) {
   if (step_ >= last) return latest_checkpoint(checkpoints_dir()).value_or("");
   data::SamplerOptions so;
   so.camera_configs = to.camera_configs();
+  so.config_weights = to.camera_config_weights();
   so.num_frames = to.num_frames();
   so.frames_per_batch = to.frames_per_batch();
   so.seed = static_cast<uint64_t>(options_.run().seed());

@@ -43,6 +43,9 @@ TEST_CASE("cross-section checks name the offending key", "[core][config]") {
   CHECK_THROWS_WITH(load_experiment_config("configs/smoke.yaml", {"train.camera_configs=[front,nope]"}),
                     "--set train.camera_configs=[front,nope]: train.camera_configs: 'nope' is not defined under "
                     "data.camera_configs");
+  CHECK_THROWS_WITH(load_experiment_config("configs/smoke.yaml", {"train.camera_config_weights=[1,2]"}),
+                    Catch::Contains("train.camera_config_weights: must list one weight per entry of "
+                                    "train.camera_configs (8), or none"));
   CHECK_THROWS_WITH(load_experiment_config("configs/smoke.yaml", {"model.decoder.num_layer=2"}),
                     "--set model.decoder.num_layer=2: model.decoder.num_layer: unknown key (did you mean num_layers?)");
 }

@@ -84,3 +84,47 @@ TEST_CASE("dynamic batches: configuration errors name the key", "[data][sampler]
   CHECK_THROWS_AS(DynamicBatchSampler(nuscenes_camera_configs(), o, 100, 10), flexmap::Error);
   CHECK_THROWS_AS(DynamicBatchSampler(nuscenes_camera_configs(), mixed(12), 0, 10), flexmap::Error);
 }
+
+TEST_CASE("dynamic batches: configurations are drawn in proportion to their weights", "[data][sampler]") {
+  auto o = mixed(12);
+  o.camera_configs = {"front", "back", "all6"};
+  o.num_frames = {1, 2};  // every configuration fits T = 1 and T = 2 (all6: S = 12)
+  o.config_weights = {1.0, 0.0, 2.0};
+  const DynamicBatchSampler sampler(nuscenes_camera_configs(), o, 400, 40);
+  REQUIRE(sampler.choices().size() == 4);  // back (weight 0) has no pair
+  std::map<std::pair<std::string, int64_t>, int64_t> count;
+  const int64_t n = 6000;
+  for (int64_t step = 0; step < n; ++step) {
+    const auto p = sampler.plan(step);
+    ++count[{p.camera_config, p.num_frames}];
+  }
+  CHECK(count.count({"back", 1}) == 0);
+  CHECK(count.count({"back", 2}) == 0);
+  // Pair weights 1, 1, 2, 2 (sum 6). A frequency's standard deviation at n = 6000 is <= 0.0061;
+  // the tolerance is 4 of them.
+  CHECK(static_cast<double>(count[{"front", 1}]) / n == Approx(1.0 / 6).margin(0.025));
+  CHECK(static_cast<double>(count[{"front", 2}]) / n == Approx(1.0 / 6).margin(0.025));
+  CHECK(static_cast<double>(count[{"all6", 1}]) / n == Approx(2.0 / 6).margin(0.025));
+  CHECK(static_cast<double>(count[{"all6", 2}]) / n == Approx(2.0 / 6).margin(0.025));
+}
+
+TEST_CASE("dynamic batches: equal weights keep the unweighted plans; bad weights are errors", "[data][sampler]") {
+  auto weighted = mixed(12);
+  weighted.config_weights = {2.5, 2.5, 2.5, 2.5, 2.5};
+  const DynamicBatchSampler a(nuscenes_camera_configs(), mixed(12), 400, 40);
+  const DynamicBatchSampler b(nuscenes_camera_configs(), weighted, 400, 40);
+  for (int64_t step = 0; step < 50; ++step) {
+    CHECK(a.plan(step).camera_config == b.plan(step).camera_config);
+    CHECK(a.plan(step).num_frames == b.plan(step).num_frames);
+    CHECK(a.plan(step).samples == b.plan(step).samples);
+  }
+  auto o = mixed(12);
+  o.config_weights = {1.0, 1.0};
+  CHECK_THROWS_WITH(DynamicBatchSampler(nuscenes_camera_configs(), o, 400, 40),
+                    Catch::Contains("train.camera_config_weights") && Catch::Contains("2 weights for 5"));
+  o.config_weights = {1.0, -1.0, 1.0, 1.0, 1.0};
+  CHECK_THROWS_WITH(DynamicBatchSampler(nuscenes_camera_configs(), o, 400, 40),
+                    Catch::Contains("train.camera_config_weights") && Catch::Contains("'back'"));
+  o.config_weights = {0.0, 0.0, 0.0, 0.0, 0.0};
+  CHECK_THROWS_WITH(DynamicBatchSampler(nuscenes_camera_configs(), o, 400, 40), Catch::Contains("weight > 0"));
+}
