@@ -1,8 +1,7 @@
 # The main job: the tiny preset trained on the on-the-fly synthetic world on 2 CPU cores over
 # mixed camera configurations (every configuration of DESIGN.md section 3, T in {1, 2}), then
 # evaluated per view on 200 held-out validation samples (other seeds) for front, back,
-# front_back and all6 (README, first command). Measured on 2 idle cores: 27 min of training
-# (0.77 s per 6-frame step), 2.3 min of evaluation (docs/training.md).
+# front_back and all6 (README, first command). Measured on 2 idle cores: see docs/training.md.
 _base_: [_base_/model/flexmap_tiny.yaml, _base_/data/synthetic.yaml, _base_/train/paper.yaml]
 model:
   geometry:
@@ -21,9 +20,12 @@ data:
     num_val_samples: 200
     principal_row: 0.1
 train:
-  max_iters: 2100
+  max_iters: 2200
   frames_per_batch: 6
   camera_configs: [front, back, front_back, all6, front3, back3, sides, four]
+  # all6 in half of the steps: drawn uniformly, the side cameras got 0.5 frames per step against
+  # 1.8 for CAM_FRONT and scored lowest (docs/training.md)
+  camera_config_weights: [1, 1, 1, 12, 1, 1, 1, 1]
   num_frames: [1, 2]
   log_interval: 20
   checkpoint_interval: 200
@@ -32,7 +34,7 @@ train:
   loss:
     pv_seg_weight: 20.0     # MapTRv2: 2.0; 20 lets the features learn the lines (docs/training.md)
   optimizer:
-    lr: 3.0e-4              # measured: 8e-4 plateaued at loss ~5.5 until the cosine brought it below 2e-4
+    lr: 5.0e-4              # measured: 3e-4 learned slower; 8e-4 gave the same mAP (docs/training.md)
     warmup_iters: 60
     min_lr: 1.0e-5
     reference_batch: 0      # no batch scaling: the lr is stated for these 6 frames

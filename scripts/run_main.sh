@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The main job (README): installs dependencies, builds, then trains the tiny FlexMap preset on the
-# built-in synthetic world on the CPU (configs/smoke.yaml; 23 min of training + 3 min of evaluation on 2 idle cores),
+# built-in synthetic world on the CPU (configs/smoke.yaml; 28 min of training + 2 min of evaluation on 2 idle cores),
 # evaluates it on 200 held-out samples for front, back, front_back and all6, plots the loss curve
 # and prints where the report, metrics and pictures are. Extra arguments go to flexmap_train
 # (e.g. --resume after an interruption, --set train.max_iters=100 for a short run).

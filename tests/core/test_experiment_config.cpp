@@ -16,7 +16,7 @@ TEST_CASE("the smoke config resolves through its base chain", "[core][config]") 
   CHECK(o.model().geometry().patch_size() == 14);           // from vggt_1b
   CHECK(o.model().fusion().features() == 64);               // flexmap_tiny over flexmap_paper
   CHECK(o.model().decoder().num_points() == 20);            // flexmap_paper
-  CHECK(o.train().max_iters() == 2100);                     // smoke over train/paper
+  CHECK(o.train().max_iters() == 2200);                     // smoke over train/paper
   CHECK(o.model().geometry().frozen());                     // smoke over vggt_tiny (trained there)
   CHECK(cfg.tree.source_of("model.geometry.frozen") == "configs/smoke.yaml");
   CHECK(o.train().optimizer().weight_decay() == Approx(0.01).margin(0));
@@ -40,7 +40,8 @@ TEST_CASE("cross-section checks name the offending key", "[core][config]") {
   CHECK_THROWS_WITH(load_experiment_config("configs/smoke.yaml", {"model.geometry.out_layers=[1,3]"}),
                     "configs/_base_/model/flexmap_tiny.yaml: model.fusion.out_channels: needs one entry per "
                     "geometry.out_layers entry");
-  CHECK_THROWS_WITH(load_experiment_config("configs/smoke.yaml", {"train.camera_configs=[front,nope]"}),
+  CHECK_THROWS_WITH(load_experiment_config("configs/smoke.yaml", {"train.camera_configs=[front,nope]",
+                                                                   "train.camera_config_weights=[]"}),
                     "--set train.camera_configs=[front,nope]: train.camera_configs: 'nope' is not defined under "
                     "data.camera_configs");
   CHECK_THROWS_WITH(load_experiment_config("configs/smoke.yaml", {"train.camera_config_weights=[1,2]"}),

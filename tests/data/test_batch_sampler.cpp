@@ -108,7 +108,7 @@ TEST_CASE("dynamic batches: configurations are drawn in proportion to their weig
   CHECK(static_cast<double>(count[{"all6", 2}]) / n == Approx(2.0 / 6).margin(0.025));
 }
 
-TEST_CASE("dynamic batches: equal weights keep the unweighted plans; bad weights are errors", "[data][sampler]") {
+TEST_CASE("dynamic batches: equal weights keep the unweighted plans, bad weights are errors", "[data][sampler]") {
   auto weighted = mixed(12);
   weighted.config_weights = {2.5, 2.5, 2.5, 2.5, 2.5};
   const DynamicBatchSampler a(nuscenes_camera_configs(), mixed(12), 400, 40);

@@ -15,7 +15,8 @@ inline ExperimentOptions small_experiment(int64_t max_iters = 4) {
   m.decoder().num_layers(2).num_instances(6).num_heads(2).num_sampling_points(2).ffn_dims(32).dropout(0.1);
   o.data().image_size({56, 98});
   o.data().synthetic().num_train_samples(40).num_val_samples(4).frames_per_scene(5);
-  o.train().max_iters(max_iters).frames_per_batch(4).camera_configs({"front", "front_back"}).num_frames({1, 2});
+  o.train().max_iters(max_iters).frames_per_batch(4).num_frames({1, 2});
+  o.train().camera_configs({"front", "front_back"}).camera_config_weights({});
   o.train().checkpoint_interval(2).log_interval(1).num_workers(1);
   o.train().optimizer().warmup_iters(2);
   o.eval().num_samples(2).top_k(5).camera_configs({"front"});
