@@ -3,8 +3,9 @@
 // configuration and the number of timesteps T are drawn per step, and the step holds
 // B = floor(frames_per_batch / S) sequences of S = V x T frames, all with the same
 // (configuration, T), drawn with probability proportional to the configuration's weight (uniform
-// over the fitting pairs by default). Each step's plan is a pure function of (seed, step), so resuming at step k
-// continues exactly where an uninterrupted run would be, with no sampler state to save.
+// over the fitting pairs by default). Each step's plan is a pure function of (seed, step), so
+// resuming at step k continues exactly where an uninterrupted run would be, with no sampler state
+// to save.
 #include <cstdint>
 #include <string>
 #include <vector>

@@ -83,7 +83,8 @@ struct TrainOptions {
  public:
   template <class V> void visit(V& v) {
     FLEXMAP_FIELDS(v, max_iters, frames_per_batch, camera_configs, camera_config_weights, num_frames,
-                   log_interval, checkpoint_interval, eval_interval, num_workers, max_non_finite, bf16, optimizer, loss)
+                   log_interval, checkpoint_interval, eval_interval, num_workers, max_non_finite, bf16,
+                   optimizer, loss)
     v.check(max_iters() >= 1, "max_iters", "must be >= 1");
     v.check(frames_per_batch() >= 1, "frames_per_batch", "must be >= 1");
     v.check(!camera_configs().empty(), "camera_configs", "must name at least one camera configuration");
