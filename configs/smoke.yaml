@@ -20,12 +20,13 @@ data:
     num_val_samples: 200
     principal_row: 0.1
 train:
-  max_iters: 2200
+  max_iters: 2600
   frames_per_batch: 6
   camera_configs: [front, back, front_back, all6, front3, back3, sides, four]
-  # all6 in half of the steps: drawn uniformly, the side cameras got 0.5 frames per step against
-  # 1.8 for CAM_FRONT and scored lowest (docs/training.md)
-  camera_config_weights: [1, 1, 1, 12, 1, 1, 1, 1]
+  # all6 in a third of the steps: drawn uniformly, the side cameras got 0.5 frames per step
+  # against 1.8 for CAM_FRONT and scored lowest; in half of them, front lost precision
+  # (docs/training.md)
+  camera_config_weights: [1, 1, 1, 6, 1, 1, 1, 1]
   num_frames: [1, 2]
   log_interval: 20
   checkpoint_interval: 200

@@ -9,6 +9,7 @@ flexmap_area(model TORCH
     vggt/patch_embed.cpp
     vggt/activation_checkpoint.cpp
     vggt/aggregator.cpp
+    small_matmul.cpp
     window_partition.cpp
     enhancer.cpp
     deformable_attention.cpp
@@ -20,7 +21,7 @@ flexmap_area(model TORCH
     pyramid_fusion.cpp
     flexmap.cpp
   DEPS
-    flexmap_core
+    flexmap_core Eigen3::Eigen
 )
 
 # parallel.cpp alone is built with OpenMP (see vggt/parallel.h); it includes no torch header.

@@ -7,6 +7,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/model/deformable_attention.h"
+#include "flexmap/model/small_matmul.h"
 #include "flexmap/model/vggt/attention.h"
 
 namespace flexmap::model {
@@ -68,8 +69,8 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x) {
   } else {
     const auto parts = qkv.view({bs, n, 3, h, d}).permute({2, 0, 3, 1, 4});  // [3, BS, M, Q, d]
     const auto q = parts[0] * (1.0 / std::sqrt(static_cast<double>(d)));
-    const auto attn = torch::softmax(torch::matmul(q, parts[1].transpose(-2, -1)), -1);  // [BS, M, Q, Q]
-    y = torch::matmul(attn, parts[2]).transpose(1, 2).reshape({bs, n, c});
+    const auto attn = torch::softmax(small_matmul(q, parts[1].transpose(-2, -1)), -1);  // [BS, M, Q, Q]
+    y = small_matmul(attn, parts[2]).transpose(1, 2).reshape({bs, n, c});
   }
 #endif
   return out_proj(y);

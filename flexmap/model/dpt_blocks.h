@@ -21,11 +21,13 @@ TORCH_MODULE(ResidualConvUnit);
 
 // refinenet(x0, x1) = out_conv(resize(RCU2(x0 + RCU1(x1)))); without residual (refinenet4):
 // out_conv(resize(RCU2(x0))). resize: bilinear, align_corners = true, to `size` or x2 when empty.
+// resize_first: out_conv(RCU2(resize(x0 + RCU1(x1)))), RCU2 at the target size (CPU presets).
 class FeatureFusionBlockImpl : public torch::nn::Module {
  public:
   FeatureFusionBlockImpl(int64_t features, bool has_residual);
   // x0 [N, F, h, w], x1 (same shape or undefined) -> [N, F, size...]
-  torch::Tensor forward(const torch::Tensor& x0, const torch::Tensor& x1, std::vector<int64_t> size);
+  torch::Tensor forward(const torch::Tensor& x0, const torch::Tensor& x1, std::vector<int64_t> size,
+                        bool resize_first = false);
 
   bool has_residual;
   ResidualConvUnit resConfUnit1{nullptr}, resConfUnit2{nullptr};

@@ -11,6 +11,7 @@
 #include <torch/version.h>
 
 #include "flexmap/core/error.h"
+#include "flexmap/model/small_matmul.h"
 #include "flexmap/model/vggt/blas_threads.h"
 #include "flexmap/model/vggt/layers.h"
 #include "flexmap/model/vggt/parallel.h"
@@ -150,14 +151,14 @@ torch::Tensor GroupAttentionImpl::attend(const torch::Tensor& q, const torch::Te
   const double scale = 1.0 / std::sqrt(static_cast<double>(d));
   const auto kt = k.transpose(-2, -1);  // [G, heads, d, N]
   if (!inplace_ok()) {  // with a graph: plain differentiable ops
-    auto s = torch::matmul(q, kt).mul_(scale);  // [G, heads, N, N], a fresh tensor: in place is safe
+    auto s = small_matmul(q, kt).mul_(scale);  // [G, heads, N, N], a fresh tensor: in place is safe
     // Out of place: an in-place add on a view of s records CopySlices, whose backward (strided
     // scatter) made this attention's backward 20x slower on the CPU (0.7-1.0 s instead of 40 ms
     // for G = 24, N = 150, measured).
     if (bias.defined()) s = (s.view({g / m, m, heads, n, n}) + bias).view({g, heads, n, n});
     s = torch::softmax(s, -1);
     if (p_drop > 0) s = torch::dropout(s, p_drop, /*train=*/true);
-    return torch::matmul(s, v);  // [G, heads, N, d]
+    return small_matmul(s, v);  // [G, heads, N, d]
   }
   // Without a graph: units of (groups, query rows) whose scores fit the budget, in parallel over
   // units on the CPU (single-threaded BLAS inside, one region), softmax in place.
@@ -176,11 +177,11 @@ torch::Tensor GroupAttentionImpl::attend(const torch::Tensor& q, const torch::Te
   auto unit = [&](int64_t u) {
     const int64_t g0 = (u / row_units) * groups, r0 = (u % row_units) * rows;
     const int64_t gc = std::min(groups, g - g0), rc = std::min(rows, n - r0);
-    auto s = torch::matmul(q.narrow(0, g0, gc).narrow(2, r0, rc), kt.narrow(0, g0, gc)).mul_(scale);  // [gc, heads, rc, N]
+    auto s = small_matmul(q.narrow(0, g0, gc).narrow(2, r0, rc), kt.narrow(0, g0, gc)).mul_(scale);  // [gc, heads, rc, N]
     if (group_bias.defined()) s.add_(group_bias.narrow(0, g0, gc));
     torch::_softmax_out(s, s, -1, false);
     if (p_drop > 0) s = torch::dropout(s, p_drop, /*train=*/true);
-    out.narrow(0, g0, gc).narrow(2, r0, rc).copy_(torch::matmul(s, v.narrow(0, g0, gc)));
+    out.narrow(0, g0, gc).narrow(2, r0, rc).copy_(small_matmul(s, v.narrow(0, g0, gc)));
   };
   const int64_t units = group_units * row_units;
   if (threads > 1 && units > 1) {

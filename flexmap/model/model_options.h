@@ -25,10 +25,16 @@ struct FusionOptions {
   // resized to the output size. true (CPU presets): refinenet1's output is resized straight to the
   // output size and output_conv1 runs there — same weights, about 16x fewer FLOPs at stride 7.
   TORCH_ARG(bool, conv_at_output_size) = false;
+  // false (official): refinenet1's second residual unit runs at the finest level (4*ph x 4*pw).
+  // true (CPU presets): refinenet1 resizes to the output size before that unit, so it and
+  // output_conv1 run at the output size (2*ph x 2*pw at stride 7: 4x fewer FLOPs for that unit).
+  // Same weights; implies conv_at_output_size.
+  TORCH_ARG(bool, refine_at_output_size) = false;
 
  public:
   template <class V> void visit(V& v) {
-    FLEXMAP_FIELDS(v, features, out_channels, down_ratio, init_from, init_prefix, conv_at_output_size)
+    FLEXMAP_FIELDS(v, features, out_channels, down_ratio, init_from, init_prefix, conv_at_output_size,
+                   refine_at_output_size)
     v.check(features() >= 1, "features", "must be >= 1");
     v.check(down_ratio() >= 1 && 14 % down_ratio() == 0, "down_ratio", "must divide the patch size 14");
   }

@@ -79,8 +79,8 @@ torch::Tensor PyramidFusionImpl::forward(const std::vector<torch::Tensor>& layer
   auto out = scratch->refinenet4->forward(l4, torch::Tensor(), {l3.size(2), l3.size(3)});
   out = scratch->refinenet3->forward(out, l3, {l2.size(2), l2.size(3)});
   out = scratch->refinenet2->forward(out, l2, {l1.size(2), l1.size(3)});
-  if (options.conv_at_output_size()) {
-    out = scratch->refinenet1->forward(out, l1, output_size(image_h, image_w));
+  if (options.conv_at_output_size() || options.refine_at_output_size()) {
+    out = scratch->refinenet1->forward(out, l1, output_size(image_h, image_w), options.refine_at_output_size());
     out = scratch->output_conv1(out);
   } else {
     out = scratch->refinenet1->forward(out, l1, {});

@@ -6,6 +6,7 @@ flexmap_test(model TORCH
   test_patch_embed.cpp
   test_activation_checkpoint.cpp
   test_aggregator.cpp
+  test_small_matmul.cpp
   test_window_partition.cpp
   test_enhancer.cpp
   test_deformable_attention.cpp

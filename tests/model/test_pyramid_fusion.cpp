@@ -158,3 +158,33 @@ TEST_CASE("residual conv unit adds relu of its input as the official in-place Re
   // Not x + ...: the negative part of x is dropped.
   CHECK(!torch::allclose(rcu(x), x + rcu->conv2(torch::relu(rcu->conv1(torch::relu(x)))), 1e-3, 1e-3));
 }
+
+TEST_CASE("refine_at_output_size runs refinenet1's second unit after the resize, same weights", "[model][fusion]") {
+  torch::manual_seed(2);
+  FusionOptions fo;
+  fo.features(16).out_channels({8, 16, 16, 16});
+  PyramidFusion official(fo, 24, 14);
+  FusionOptions fast = fo;
+  fast.refine_at_output_size(true);
+  PyramidFusion refined(fast, 24, 14);
+  {
+    torch::NoGradGuard ng;
+    for (auto& p : refined->named_parameters()) p.value().copy_(official->named_parameters()[p.key()]);
+  }
+  const int64_t h = 42, w = 70, start = 2;
+  std::vector<torch::Tensor> layers;
+  for (int k = 0; k < 4; ++k) layers.push_back(torch::randn({1, 2, start + 3 * 5, 24}));
+  const auto out = refined(layers, start, h, w);
+  REQUIRE(out.sizes() == torch::IntArrayRef({1, 2, 16, 6, 10}));  // the same output size (stride 7)
+  auto& s = *official->scratch;
+  const auto ref_official = official(layers, start, h, w);
+  CHECK(!torch::allclose(out, ref_official, 1e-3, 1e-3));  // a different function of the same weights
+  // Both blocks agree when the resize is the identity (target size = the block's input size).
+  const auto x0 = torch::randn({2, 16, 6, 10}), x1 = torch::randn({2, 16, 6, 10});
+  CHECK(torch::allclose(s.refinenet1->forward(x0, x1, {6, 10}, true), s.refinenet1->forward(x0, x1, {6, 10}, false),
+                        1e-6, 1e-6));
+  // resize_first: out_conv(RCU2(resize(x0 + RCU1(x1)))).
+  const auto expected = s.refinenet1->out_conv(
+      s.refinenet1->resConfUnit2(resize_bilinear(x0 + s.refinenet1->resConfUnit1(x1), {3, 5})));
+  CHECK(torch::allclose(s.refinenet1->forward(x0, x1, {3, 5}, true), expected, 0, 0));
+}
