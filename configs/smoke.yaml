@@ -24,8 +24,8 @@ train:
   frames_per_batch: 6
   camera_configs: [front, back, front_back, all6, front3, back3, sides, four]
   # all6 in a third of the steps: drawn uniformly, the side cameras got 0.5 frames per step
-  # against 1.8 for CAM_FRONT and scored lowest; in half of them, front lost precision
-  # (docs/training.md)
+  # against 1.8 for CAM_FRONT and scored lowest; with all6 in half of the steps (weight 12),
+  # front lost precision and all6 gained nothing measurable (docs/training.md)
   camera_config_weights: [1, 1, 1, 6, 1, 1, 1, 1]
   num_frames: [1, 2]
   log_interval: 20
