@@ -17,7 +17,8 @@ using RowMajor = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajo
 constexpr int64_t kParallelWork = 1 << 16;
 
 // c[i] = op_a(a[i]) op_b(b[i]) for i in [0, g): a, b, c contiguous row-major stacks, op = transpose
-// where flagged; c[i] is n x m, the stored a[i] is n x k (k x n when transposed), b[i] k x m (m x k).
+// where flagged (at most one: the forward has none, each gradient one); c[i] is n x m, the stored
+// a[i] is n x k (k x n when transposed), b[i] k x m (m x k).
 template <class T>
 void products(const T* a, const T* b, T* c, int64_t g, int64_t n, int64_t k, int64_t m, bool ta, bool tb) {
   auto run = [&](int64_t begin, int64_t end) {
@@ -29,11 +30,8 @@ void products(const T* a, const T* b, T* c, int64_t g, int64_t n, int64_t k, int
         ci.noalias() = Eigen::Map<const RowMajor<T>>(ap, n, k) * Eigen::Map<const RowMajor<T>>(bp, k, m);
       } else if (!ta && tb) {
         ci.noalias() = Eigen::Map<const RowMajor<T>>(ap, n, k) * Eigen::Map<const RowMajor<T>>(bp, m, k).transpose();
-      } else if (ta && !tb) {
-        ci.noalias() = Eigen::Map<const RowMajor<T>>(ap, k, n).transpose() * Eigen::Map<const RowMajor<T>>(bp, k, m);
       } else {
-        ci.noalias() =
-            Eigen::Map<const RowMajor<T>>(ap, k, n).transpose() * Eigen::Map<const RowMajor<T>>(bp, m, k).transpose();
+        ci.noalias() = Eigen::Map<const RowMajor<T>>(ap, k, n).transpose() * Eigen::Map<const RowMajor<T>>(bp, k, m);
       }
     }
   };
@@ -47,6 +45,7 @@ void products(const T* a, const T* b, T* c, int64_t g, int64_t n, int64_t k, int
 
 // [G, n, m] from contiguous stacks a (G x [n, k], or [k, n] when ta) and b (G x [k, m], or [m, k]).
 torch::Tensor stacked_products(const torch::Tensor& a, const torch::Tensor& b, bool ta, bool tb) {
+  TORCH_INTERNAL_ASSERT(!(ta && tb), "small_matmul: at most one operand is transposed");
   const int64_t g = a.size(0);
   const int64_t n = ta ? a.size(2) : a.size(1), k = ta ? a.size(1) : a.size(2);
   const int64_t m = tb ? b.size(1) : b.size(2);
