@@ -5,7 +5,9 @@
 // front with T=S), B = floor(frames_per_batch / S) sequences per step, as dynamic batching
 // builds them. Prints the data time, the step time (forward + loss + backward + AdamW), frames/s
 // and the peak resident memory of the steps of that S (the kernel's high-water mark is reset
-// before each S through /proc/self/clear_refs).
+// before each S through /proc/self/clear_refs), then the step's phases: the forward's stages
+// (FlexMapImpl::forward_timed), the loss (targets matched per view and layer), the backward
+// pass and gradient clipping + AdamW.
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -82,7 +84,8 @@ int main(int argc, char** argv) {
     }
     const int64_t b = std::max<int64_t>(1, fpb / s);
     reset_peak();
-    double data_s = 0, step_s = 0;
+    double data_s = 0, step_s = 0, loss_s = 0, backward_s = 0, optimizer_s = 0;
+    model::StageTimes stages;
     for (int i = 0; i <= steps; ++i) {  // i = 0 warms up
       plan.samples.clear();
       for (int64_t k = 0; k < b; ++k) plan.samples.push_back(40 * (k + 3 * i) + 39);  // latest frames of scenes
@@ -90,22 +93,37 @@ int main(int argc, char** argv) {
       const auto batch = train::build_batch(dataset, plan, lo);
       const double d = since(t0);
       t0 = Clock::now();
-      const auto out = net(batch.images, batch.stream_ids, batch.time_ids);
+      model::StageTimes st_i;
+      const auto out = net->forward_timed(batch.images, batch.stream_ids, batch.time_ids, &st_i);
+      auto t1 = Clock::now();
       const auto loss = train::training_loss(out, batch, options);
+      const double l = since(t1);
+      t1 = Clock::now();
       optimizer->zero_grad();
       loss.terms.total.backward();
+      const double bw = since(t1);
+      t1 = Clock::now();
       train::clip_gradients(net->trainable_parameters(), options.train().optimizer().grad_clip());
       optimizer->step();
+      const double opt = since(t1);
       const double st = since(t0);
       if (i > 0) {
         data_s += d;
         step_s += st;
+        loss_s += l;
+        backward_s += bw;
+        optimizer_s += opt;
+        stages.geometry += st_i.geometry, stages.fusion += st_i.fusion;
+        stages.enhancer += st_i.enhancer, stages.decoder += st_i.decoder;
       }
     }
     data_s /= steps;
     step_s /= steps;
     std::printf("%4lld %4lld %4lld %10.3f %10.3f %10.2f %10.3f\n", static_cast<long long>(s), static_cast<long long>(b),
                 static_cast<long long>(plan.num_frames), data_s, step_s, static_cast<double>(b * s) / step_s, peak_gib());
+    std::printf("     phases s: geometry %.3f fusion %.3f enhancer %.3f decoder %.3f loss %.3f backward %.3f "
+                "clip+AdamW %.3f\n", stages.geometry / steps, stages.fusion / steps, stages.enhancer / steps,
+                stages.decoder / steps, loss_s / steps, backward_s / steps, optimizer_s / steps);
     std::fflush(stdout);
   }
   return 0;

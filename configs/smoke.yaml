@@ -20,7 +20,7 @@ data:
     num_val_samples: 200
     principal_row: 0.1
 train:
-  max_iters: 2600
+  max_iters: 3200
   frames_per_batch: 6
   camera_configs: [front, back, front_back, all6, front3, back3, sides, four]
   # all6 in a third of the steps: drawn uniformly, the side cameras got 0.5 frames per step

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The main job (README): installs dependencies, builds, then trains the tiny FlexMap preset on the
-# built-in synthetic world on the CPU (configs/smoke.yaml; 28 min of training + 2 min of evaluation on 2 idle cores),
+# built-in synthetic world on the CPU (configs/smoke.yaml; 28 min of training + 1.6 min of evaluation on 2 idle cores),
 # evaluates it on 200 held-out samples for front, back, front_back and all6, plots the loss curve
 # and prints where the report, metrics and pictures are. Extra arguments go to flexmap_train
 # (e.g. --resume after an interruption, --set train.max_iters=100 for a short run).
@@ -14,10 +14,12 @@ work_dir=${FLEXMAP_WORK_DIR:-work_dirs/smoke}
 # OpenMP threads that spin while waiting lose whole time slices when anything else runs on the
 # machine (20x slower steps measured on 2 busy cores); passive waiting costs nothing when idle.
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
-# OpenBLAS (Debian's libtorch) keeps its own thread pool beside torch's threads, and its idle
-# threads spin in sched_yield: one BLAS thread per caller cut 18 s of system time from 50 smoke
-# steps and made them 6 % shorter (0.80 -> 0.76 s per step).
-export OPENBLAS_NUM_THREADS=${OPENBLAS_NUM_THREADS:-1}
+# OpenBLAS (Debian's libtorch) runs the linear layers' products on its own thread pool, whose idle
+# threads spin in sched_yield for 2^28 cycles by default: with 2 BLAS threads that sleep after
+# 2^4 cycles (OPENBLAS_THREAD_TIMEOUT=4) smoke steps are 12-17 % shorter than with 1 BLAS thread
+# (docs/training.md); with the default spin they are up to 16 % longer.
+export OPENBLAS_NUM_THREADS=${OPENBLAS_NUM_THREADS:-2}
+export OPENBLAS_THREAD_TIMEOUT=${OPENBLAS_THREAD_TIMEOUT:-4}
 
 "$bin/flexmap_env"
 "$bin/flexmap_train" --config configs/smoke.yaml --work-dir "$work_dir" "$@"

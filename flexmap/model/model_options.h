@@ -30,11 +30,17 @@ struct FusionOptions {
   // output_conv1 run at the output size (2*ph x 2*pw at stride 7: 4x fewer FLOPs for that unit).
   // Same weights; implies conv_at_output_size.
   TORCH_ARG(bool, refine_at_output_size) = false;
+  // false (official): the finest level (4*ph x 4*pw after resize_layers[0]) is fused there.
+  // true (CPU presets): that level is resized to the output size before layer1_rn, refinenet2
+  // resizes to the output size instead of the finest level's, and all of refinenet1 runs at the
+  // output size (at stride 7: 4x fewer FLOPs for layer1_rn and both units of refinenet1).
+  // Same weights; implies refine_at_output_size.
+  TORCH_ARG(bool, fuse_at_output_size) = false;
 
  public:
   template <class V> void visit(V& v) {
     FLEXMAP_FIELDS(v, features, out_channels, down_ratio, init_from, init_prefix, conv_at_output_size,
-                   refine_at_output_size)
+                   refine_at_output_size, fuse_at_output_size)
     v.check(features() >= 1, "features", "must be >= 1");
     v.check(down_ratio() >= 1 && 14 % down_ratio() == 0, "down_ratio", "must divide the patch size 14");
   }

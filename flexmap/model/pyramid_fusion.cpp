@@ -74,18 +74,22 @@ torch::Tensor PyramidFusionImpl::forward(const std::vector<torch::Tensor>& layer
     if (k == 3) x = resize_layers[3]->as<nn::Conv2d>()->forward(x);
     levels.push_back(std::move(x));
   }
-  const auto l1 = scratch->layer1_rn(levels[0]), l2 = scratch->layer2_rn(levels[1]);
+  const auto size = output_size(image_h, image_w);
+  const bool fuse = options.fuse_at_output_size(), refine = fuse || options.refine_at_output_size();
+  // With fuse_at_output_size the finest level is at the output size, so refinenet2 resizes there.
+  const auto l1 = scratch->layer1_rn(fuse ? resize_bilinear(levels[0], size) : levels[0]);
+  const auto l2 = scratch->layer2_rn(levels[1]);
   const auto l3 = scratch->layer3_rn(levels[2]), l4 = scratch->layer4_rn(levels[3]);
   auto out = scratch->refinenet4->forward(l4, torch::Tensor(), {l3.size(2), l3.size(3)});
   out = scratch->refinenet3->forward(out, l3, {l2.size(2), l2.size(3)});
   out = scratch->refinenet2->forward(out, l2, {l1.size(2), l1.size(3)});
-  if (options.conv_at_output_size() || options.refine_at_output_size()) {
-    out = scratch->refinenet1->forward(out, l1, output_size(image_h, image_w), options.refine_at_output_size());
+  if (options.conv_at_output_size() || refine) {
+    out = scratch->refinenet1->forward(out, l1, size, refine);
     out = scratch->output_conv1(out);
   } else {
     out = scratch->refinenet1->forward(out, l1, {});
     out = scratch->output_conv1(out);
-    out = resize_bilinear(out, output_size(image_h, image_w));
+    out = resize_bilinear(out, size);
   }
   out = add_dpt_pos_embed(out, image_h, image_w);
   return out.view({b, s, out.size(1), out.size(2), out.size(3)});  // [B, S, C, H', W']

@@ -16,7 +16,7 @@ TEST_CASE("the smoke config resolves through its base chain", "[core][config]") 
   CHECK(o.model().geometry().patch_size() == 14);           // from vggt_1b
   CHECK(o.model().fusion().features() == 64);               // flexmap_tiny over flexmap_paper
   CHECK(o.model().decoder().num_points() == 20);            // flexmap_paper
-  CHECK(o.train().max_iters() == 2600);                     // smoke over train/paper
+  CHECK(o.train().max_iters() == 3200);                     // smoke over train/paper
   CHECK(o.model().geometry().frozen());                     // smoke over vggt_tiny (trained there)
   CHECK(cfg.tree.source_of("model.geometry.frozen") == "configs/smoke.yaml");
   CHECK(o.train().optimizer().weight_decay() == Approx(0.01).margin(0));

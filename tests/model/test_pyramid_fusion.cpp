@@ -40,6 +40,14 @@ std::vector<torch::Tensor> fused_layers(const FixtureRun& r) {
   return layers;
 }
 
+// A fusion with options `fo` and the weights of `src` (same dim_in, patch size 14).
+PyramidFusion with_weights_of(const PyramidFusion& src, const FusionOptions& fo, int64_t dim_in) {
+  PyramidFusion out(fo, dim_in, 14);
+  torch::NoGradGuard ng;
+  for (auto& p : out->named_parameters()) p.value().copy_(src->named_parameters()[p.key()]);
+  return out;
+}
+
 }  // namespace
 
 TEST_CASE("pyramid fusion reproduces the official DPT features of the golden fixture", "[model][fusion][golden]") {
@@ -166,11 +174,7 @@ TEST_CASE("refine_at_output_size runs refinenet1's second unit after the resize,
   PyramidFusion official(fo, 24, 14);
   FusionOptions fast = fo;
   fast.refine_at_output_size(true);
-  PyramidFusion refined(fast, 24, 14);
-  {
-    torch::NoGradGuard ng;
-    for (auto& p : refined->named_parameters()) p.value().copy_(official->named_parameters()[p.key()]);
-  }
+  auto refined = with_weights_of(official, fast, 24);
   const int64_t h = 42, w = 70, start = 2;
   std::vector<torch::Tensor> layers;
   for (int k = 0; k < 4; ++k) layers.push_back(torch::randn({1, 2, start + 3 * 5, 24}));
@@ -187,4 +191,43 @@ TEST_CASE("refine_at_output_size runs refinenet1's second unit after the resize,
   const auto expected = s.refinenet1->out_conv(
       s.refinenet1->resConfUnit2(resize_bilinear(x0 + s.refinenet1->resConfUnit1(x1), {3, 5})));
   CHECK(torch::allclose(s.refinenet1->forward(x0, x1, {3, 5}, true), expected, 0, 0));
+}
+
+TEST_CASE("fuse_at_output_size fuses the finest level at the output size, same weights", "[model][fusion]") {
+  torch::manual_seed(3);
+  FusionOptions fo;
+  fo.features(16).out_channels({8, 16, 16, 16}).refine_at_output_size(true);
+  PyramidFusion refined(fo, 24, 14);
+  FusionOptions fast = fo;
+  fast.fuse_at_output_size(true);
+  auto fused = with_weights_of(refined, fast, 24);
+  const int64_t h = 42, w = 70, start = 2, ph = 3, pw = 5;
+  std::vector<torch::Tensor> layers;
+  for (int k = 0; k < 4; ++k) layers.push_back(torch::randn({1, 2, start + ph * pw, 24}));
+  const auto out = fused(layers, start, h, w);
+  REQUIRE(out.sizes() == torch::IntArrayRef({1, 2, 16, 6, 10}));  // the same output size (stride 7)
+  CHECK(!torch::allclose(out, refined(layers, start, h, w), 1e-3, 1e-3));  // a different function
+
+  // The hand-written path: level 0 (x4 -> 12 x 20) resized to the output size 6 x 10 before
+  // layer1_rn; refinenet2 resizes to 6 x 10; refinenet1 runs there (its resizes are identities).
+  std::vector<torch::Tensor> lv;
+  for (int64_t k = 0; k < 4; ++k) {
+    auto x = fused->norm(layers[k].narrow(2, start, ph * pw).reshape({2, ph * pw, 24}));
+    x = x.permute({0, 2, 1}).reshape({2, 24, ph, pw});
+    x = add_dpt_pos_embed(fused->projects[k]->as<torch::nn::Conv2d>()->forward(x), h, w);
+    if (k == 0) x = fused->resize_layers[0]->as<torch::nn::ConvTranspose2d>()->forward(x);
+    if (k == 1) x = fused->resize_layers[1]->as<torch::nn::ConvTranspose2d>()->forward(x);
+    if (k == 3) x = fused->resize_layers[3]->as<torch::nn::Conv2d>()->forward(x);
+    lv.push_back(x);
+  }
+  REQUIRE(lv[0].sizes() == torch::IntArrayRef({2, 8, 12, 20}));
+  auto& s = *fused->scratch;
+  const auto l1 = s.layer1_rn(resize_bilinear(lv[0], {6, 10})), l2 = s.layer2_rn(lv[1]);
+  const auto l3 = s.layer3_rn(lv[2]), l4 = s.layer4_rn(lv[3]);
+  auto x = s.refinenet4->forward(l4, torch::Tensor(), {l3.size(2), l3.size(3)});
+  x = s.refinenet3->forward(x, l3, {l2.size(2), l2.size(3)});
+  x = s.refinenet2->forward(x, l2, {6, 10});
+  x = s.refinenet1->out_conv(s.refinenet1->resConfUnit2(x + s.refinenet1->resConfUnit1(l1)));
+  x = add_dpt_pos_embed(s.output_conv1(x), h, w);
+  CHECK(torch::allclose(out, x.view({1, 2, 16, 6, 10}), 1e-6, 1e-6));
 }
