@@ -93,8 +93,8 @@ int main(int argc, char** argv) {
       const auto batch = train::build_batch(dataset, plan, lo);
       const double d = since(t0);
       t0 = Clock::now();
-      model::StageTimes st_i;
-      const auto out = net->forward_timed(batch.images, batch.stream_ids, batch.time_ids, &st_i);
+      // forward_timed adds each stage's time to `stages` (not for the warm-up step).
+      const auto out = net->forward_timed(batch.images, batch.stream_ids, batch.time_ids, i > 0 ? &stages : nullptr);
       auto t1 = Clock::now();
       const auto loss = train::training_loss(out, batch, options);
       const double l = since(t1);
@@ -113,8 +113,6 @@ int main(int argc, char** argv) {
         loss_s += l;
         backward_s += bw;
         optimizer_s += opt;
-        stages.geometry += st_i.geometry, stages.fusion += st_i.fusion;
-        stages.enhancer += st_i.enhancer, stages.decoder += st_i.decoder;
       }
     }
     data_s /= steps;
