@@ -88,10 +88,7 @@ int run_checkpoint(AppContext& ctx, const std::string& checkpoint) {
   EvalOptions eval = opts.eval();
   apply_vis(ctx.cli, eval);
   opts.eval(eval);
-  train::ModelEvalOptions eo;
-  eo.configs = config_names(ctx);
-  eo.num_frames = eval.num_frames();
-  eo.num_samples = eval.num_samples();
+  auto eo = train::model_eval_options(eval, config_names(ctx));
   eo.settings = {{"config", ctx.cli.config_file() + " (resolved: " + ctx.work_dir + "/config.yaml)"},
                  {"checkpoint", checkpoint}};
   model::FlexMap net(opts.model());

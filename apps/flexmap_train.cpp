@@ -41,10 +41,7 @@ int run_train(AppContext& ctx) {
   std::string metrics;
   trainer.eval_hook = [&](int64_t step, const std::string& folder) {
     if (!evaluate) return;
-    train::ModelEvalOptions eo;
-    eo.configs = opts.eval().camera_configs();
-    eo.num_frames = opts.eval().num_frames();
-    eo.num_samples = opts.eval().num_samples();
+    auto eo = train::model_eval_options(opts.eval(), opts.eval().camera_configs());
     eo.settings = {{"config", cli.config_file() + " (resolved: " + ctx.work_dir + "/config.yaml)"},
                    {"checkpoint", folder},
                    {"step", std::to_string(step)}};

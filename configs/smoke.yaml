@@ -1,7 +1,8 @@
 # The main job: the tiny preset trained on the on-the-fly synthetic world on 2 CPU cores over
 # mixed camera configurations (every configuration of DESIGN.md section 3, T in {1, 2}), then
-# evaluated per view on 200 held-out validation samples (other seeds) for front, back,
-# front_back and all6 (README, first command). Measured on 2 idle cores: see docs/training.md.
+# evaluated per view on 200 held-out validation samples (other seeds; one in 10 frames of 50 val
+# scenes) for front, back, front_back and all6 (README, first command). Measured on 2 idle cores:
+# see docs/training.md.
 _base_: [_base_/model/flexmap_tiny.yaml, _base_/data/synthetic.yaml, _base_/train/paper.yaml]
 model:
   geometry:
@@ -17,7 +18,11 @@ data:
   # row 8), so the ground gets 1.5x the resolution of a 112 x 196 image for about the same tokens.
   image_size: [84, 294]
   synthetic:
-    num_val_samples: 200
+    # 50 val scenes of 40 frames, of which eval.sample_stride scores one in 10: 200 samples 5 s
+    # of driving apart. 200 consecutive frames would be 5 scenes only: on other val worlds a
+    # model's mAP on them moved by up to 17 points, on these 50 scenes by up to 2.6
+    # (docs/training.md).
+    num_val_samples: 2000
     principal_row: 0.1
 train:
   max_iters: 3200
@@ -41,6 +46,7 @@ train:
     reference_batch: 0      # no batch scaling: the lr is stated for these 6 frames
 eval:
   top_k: 30
+  sample_stride: 10
   vis: 4
   # The short CPU run's scores stay low (the best near 0.3): draw and rasterise from
   # 0.2 so that pictures and mIoU show its best predictions (AP uses every prediction regardless).

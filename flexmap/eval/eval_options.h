@@ -16,8 +16,10 @@ struct EvalOptions {
   TORCH_ARG(int64_t, num_points) = 100;        // resampling of predictions and GT
   TORCH_ARG(int64_t, top_k) = 50;              // predictions kept per view
   // Model evaluation (--checkpoint, end of training): T of the temporal context (the latest frame
-  // plus T-1 preceding ones) and the first N validation samples (0 = the whole split).
+  // plus T-1 preceding ones), every sample_stride-th validation sample (indices 0, k, 2k, ...:
+  // with k > 1 the scored samples spread over more scenes), and at most N of them (0 = all).
   TORCH_ARG(int64_t, num_frames) = 1;
+  TORCH_ARG(int64_t, sample_stride) = 1;
   TORCH_ARG(int64_t, num_samples) = 0;
   TORCH_ARG(std::vector<std::string>, camera_configs) = {"front", "back", "front_back", "all6"};
   TORCH_ARG(std::vector<int64_t>, canvas) = {200, 400};  // mIoU raster [H, W]
@@ -34,9 +36,10 @@ struct EvalOptions {
 
  public:
   template <class V> void visit(V& v) {
-    FLEXMAP_FIELDS(v, classes, thresholds, num_points, top_k, num_frames, num_samples, camera_configs, canvas,
-                   line_width, num_threads, vis, miou, miou_range, score_threshold)
+    FLEXMAP_FIELDS(v, classes, thresholds, num_points, top_k, num_frames, sample_stride, num_samples,
+                   camera_configs, canvas, line_width, num_threads, vis, miou, miou_range, score_threshold)
     v.check(num_frames() >= 1, "num_frames", "must be >= 1");
+    v.check(sample_stride() >= 1, "sample_stride", "must be >= 1");
     v.check(num_samples() >= 0, "num_samples", "must be >= 0 (0 = all)");
     v.check(!classes().empty(), "classes", "must name at least one class");
     v.check(!thresholds().empty(), "thresholds", "must list at least one threshold");

@@ -11,6 +11,15 @@
 
 namespace flexmap::train {
 
+ModelEvalOptions model_eval_options(const eval::EvalOptions& eval, std::vector<std::string> configs) {
+  ModelEvalOptions eo;
+  eo.configs = std::move(configs);
+  eo.num_frames = eval.num_frames();
+  eo.sample_stride = eval.sample_stride();
+  eo.num_samples = eval.num_samples();
+  return eo;
+}
+
 eval::EvalResult evaluate_model(model::FlexMap& model, const ExperimentOptions& options, const ModelEvalOptions& eo,
                                 const std::string& dir) {
   const auto& eval_options = options.eval();
@@ -22,8 +31,13 @@ eval::EvalResult evaluate_model(model::FlexMap& model, const ExperimentOptions& 
   PredictOptions po;
   po.top_k = eval_options.top_k();
   po.num_frames = eo.num_frames;
+  po.sample_stride = eo.sample_stride;
   po.num_samples = eo.num_samples;
   po.classes = eval_options.classes();
+  const auto indices = predicted_indices(dataset.size(), po);
+  const std::string which = po.sample_stride > 1 ? " (one in " + std::to_string(po.sample_stride) + " of " +
+                                                       std::to_string(dataset.size()) + ")"
+                                                 : "";
   eval::EvalResult merged;
   std::vector<std::pair<eval::NamedConfig, PredictionSet>> runs;
   for (const auto& name : eo.configs) {
@@ -32,8 +46,8 @@ eval::EvalResult evaluate_model(model::FlexMap& model, const ExperimentOptions& 
       throw usage_error("unknown camera configuration '" + name + "' (see data.camera_configs)");
     }
     const eval::NamedConfig config(name, it->second);
-    spdlog::info("evaluating {} ({} cameras) on {} validation samples", name, it->second.size(),
-                 po.num_samples > 0 ? std::min(po.num_samples, dataset.size()) : dataset.size());
+    spdlog::info("evaluating {} ({} cameras) on {} validation samples{}", name, it->second.size(), indices.size(),
+                 which);
     auto set = predict_dataset(model, dataset, config.second, po);
     const std::string sub = (std::filesystem::path(dir) / name).string();
     eval::write_result_file(sub + "/predictions.json", set.predictions, eval::FileKind::kPredictions);
@@ -48,6 +62,7 @@ eval::EvalResult evaluate_model(model::FlexMap& model, const ExperimentOptions& 
   auto settings = eo.settings;
   settings.emplace_back("mode", "model predictions, top " + std::to_string(po.top_k) +
                                     " per view by sigmoid score (no threshold), T = " + std::to_string(eo.num_frames));
+  settings.emplace_back("validation samples", std::to_string(indices.size()) + which);
   settings.emplace_back("predictions", dir + "/<config>/predictions.json");
   std::fputs(eval::format_report(merged, settings).c_str(), stdout);
   std::fflush(stdout);

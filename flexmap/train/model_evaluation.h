@@ -17,9 +17,13 @@ namespace flexmap::train {
 struct ModelEvalOptions {
   std::vector<std::string> configs;  // camera configuration names (data.camera_configs)
   int64_t num_frames = 1;            // T of the temporal context
-  int64_t num_samples = 0;           // first N validation samples; 0 = all
+  int64_t sample_stride = 1;         // validation samples 0, k, 2k, ...
+  int64_t num_samples = 0;           // at most N of them; 0 = all
   eval::ReportSettings settings;     // extra lines above the table (checkpoint, step, ...)
 };
+
+// configs, num_frames, sample_stride and num_samples from the `eval` options.
+ModelEvalOptions model_eval_options(const eval::EvalOptions& eval, std::vector<std::string> configs);
 
 eval::EvalResult evaluate_model(model::FlexMap& model, const ExperimentOptions& options, const ModelEvalOptions& eo,
                                 const std::string& dir);

@@ -31,6 +31,18 @@ std::vector<eval::ResultElement> decode_view(const torch::Tensor& logits, const 
   return out;
 }
 
+std::vector<int64_t> predicted_indices(int64_t dataset_size, const PredictOptions& options) {
+  if (options.sample_stride < 1) {
+    throw config_error("", "eval.sample_stride", "must be >= 1, got " + std::to_string(options.sample_stride));
+  }
+  std::vector<int64_t> out;
+  for (int64_t i = 0; i < dataset_size; i += options.sample_stride) {
+    if (options.num_samples > 0 && static_cast<int64_t>(out.size()) == options.num_samples) break;
+    out.push_back(i);
+  }
+  return out;
+}
+
 PredictionSet predict_dataset(model::FlexMap& model, const data::synthetic::SyntheticDataset& dataset,
                               const std::vector<std::string>& cameras, const PredictOptions& options) {
   if (cameras.empty()) throw config_error("", "eval.camera_configs", "a camera configuration lists no camera");
@@ -42,14 +54,14 @@ PredictionSet predict_dataset(model::FlexMap& model, const data::synthetic::Synt
     file->meta.classes = options.classes;
     file->source = "<model>";
   }
-  const int64_t total = options.num_samples > 0 ? std::min(options.num_samples, dataset.size()) : dataset.size();
+  const auto indices = predicted_indices(dataset.size(), options);
   const int64_t v = static_cast<int64_t>(cameras.size());
   const auto device = model->parameters().front().device();
   const auto& size = dataset.options().image_size();
   model->eval();
   torch::NoGradGuard no_grad;
-  Progress progress("predict", total, ProgressOptions{});
-  for (int64_t index = 0; index < total; ++index) {
+  Progress progress("predict", static_cast<int64_t>(indices.size()), ProgressOptions{});
+  for (const int64_t index : indices) {
     const int64_t frame = index % dataset.frames_per_scene();
     const int64_t t = std::min<int64_t>(options.num_frames, frame + 1);
     auto images = torch::empty({1, t * v, 3, size[0], size[1]}, torch::kFloat32);

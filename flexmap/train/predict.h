@@ -21,7 +21,8 @@ namespace flexmap::train {
 struct PredictOptions {
   int64_t top_k = 50;        // predictions per view
   int64_t num_frames = 1;    // T: the latest frame plus T-1 preceding ones
-  int64_t num_samples = 0;   // the first N samples of the split; 0 = all
+  int64_t sample_stride = 1; // samples 0, k, 2k, ... of the split
+  int64_t num_samples = 0;   // at most N of them; 0 = all
   std::vector<std::string> classes = {"divider", "ped_crossing", "boundary"};
 };
 
@@ -32,6 +33,9 @@ struct PredictionSet {
 // logits [N, C], points [N, P, 2] in [0, 1] of one view -> top_k elements (metres, view frame).
 std::vector<eval::ResultElement> decode_view(const torch::Tensor& logits, const torch::Tensor& points, int64_t top_k,
                                              const std::vector<double>& bev_range);
+
+// The split indices scored: 0, k, 2k, ... below dataset_size, at most num_samples (> 0) of them.
+std::vector<int64_t> predicted_indices(int64_t dataset_size, const PredictOptions& options);
 
 PredictionSet predict_dataset(model::FlexMap& model, const data::synthetic::SyntheticDataset& dataset,
                               const std::vector<std::string>& cameras, const PredictOptions& options);

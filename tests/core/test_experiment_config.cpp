@@ -22,6 +22,9 @@ TEST_CASE("the smoke config resolves through its base chain", "[core][config]") 
   CHECK(o.train().optimizer().weight_decay() == Approx(0.01).margin(0));
   CHECK(o.data().camera_configs().at("all6").size() == 6);
   CHECK(cfg.tree.source_of("train.max_iters") == "configs/smoke.yaml");
+  // 200 held-out samples, one in 10 of 50 val scenes of 40 frames.
+  CHECK(o.data().synthetic().num_val_samples() == 2000);
+  CHECK(o.eval().sample_stride() == 10);
   CHECK(cfg.tree.source_of("model.geometry.embed_dim") == "configs/_base_/geometry/vggt_tiny.yaml");
 }
 
@@ -47,6 +50,8 @@ TEST_CASE("cross-section checks name the offending key", "[core][config]") {
   CHECK_THROWS_WITH(load_experiment_config("configs/smoke.yaml", {"train.camera_config_weights=[1,2]"}),
                     Catch::Contains("train.camera_config_weights: must list one weight per entry of "
                                     "train.camera_configs (8), or none"));
+  CHECK_THROWS_WITH(load_experiment_config("configs/smoke.yaml", {"eval.sample_stride=0"}),
+                    "--set eval.sample_stride=0: eval.sample_stride: must be >= 1");
   CHECK_THROWS_WITH(load_experiment_config("configs/smoke.yaml", {"model.decoder.num_layer=2"}),
                     "--set model.decoder.num_layer=2: model.decoder.num_layer: unknown key (did you mean num_layers?)");
 }

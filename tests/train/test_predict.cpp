@@ -22,11 +22,24 @@ TEST_CASE("decode_view keeps the top-k (query, class) pairs in metres", "[train]
   CHECK(train::decode_view(logits, points, 100, {-30, -20, 30, 20}).size() == 6);
 }
 
+namespace {
+
+// The small experiment's untrained model (seed 0) and its val split.
+struct SmallModel {
+  ExperimentOptions o = testing::small_experiment();
+  model::FlexMap net{nullptr};
+  data::synthetic::SyntheticDataset ds{o.data(), data::synthetic::Split::kVal};
+  SmallModel() {
+    torch::manual_seed(0);
+    net = model::FlexMap(o.model());
+  }
+};
+
+}  // namespace
+
 TEST_CASE("predict_dataset writes one frame per view of the latest timestamp, with GT metadata", "[train][predict]") {
-  auto o = testing::small_experiment();
-  torch::manual_seed(0);
-  model::FlexMap net(o.model());
-  const data::synthetic::SyntheticDataset ds(o.data(), data::synthetic::Split::kVal);
+  SmallModel m;
+  auto& [o, net, ds] = m;
   train::PredictOptions po;
   po.top_k = 4;
   po.num_frames = 2;
@@ -42,4 +55,40 @@ TEST_CASE("predict_dataset writes one frame per view of the latest timestamp, wi
     CHECK(g.ego_pose.has_value());
     for (const auto& e : g.elements) CHECK(static_cast<int64_t>(e.points.size()) == o.data().gt().eval_num_points());
   }
+}
+
+TEST_CASE("predicted_indices takes every k-th sample, at most num_samples of them", "[train][predict]") {
+  train::PredictOptions po;
+  CHECK(train::predicted_indices(4, po) == std::vector<int64_t>{0, 1, 2, 3});
+  po.sample_stride = 3;
+  CHECK(train::predicted_indices(10, po) == std::vector<int64_t>{0, 3, 6, 9});
+  CHECK(train::predicted_indices(9, po) == std::vector<int64_t>{0, 3, 6});
+  po.num_samples = 2;
+  CHECK(train::predicted_indices(10, po) == std::vector<int64_t>{0, 3});
+  CHECK(train::predicted_indices(0, po).empty());
+  po.sample_stride = 0;
+  CHECK_THROWS_WITH(train::predicted_indices(10, po), Catch::Contains("eval.sample_stride: must be >= 1, got 0"));
+}
+
+TEST_CASE("predict_dataset with a stride scores samples 0, k, 2k with their own context", "[train][predict]") {
+  SmallModel m;
+  auto& net = m.net;
+  const auto& ds = m.ds;
+  train::PredictOptions po;
+  po.top_k = 3;
+  po.num_frames = 2;
+  po.num_samples = 2;
+  const auto all = train::predict_dataset(net, ds, {"CAM_FRONT"}, po);  // samples 0, 1
+  po.sample_stride = 2;
+  po.num_samples = 0;
+  const auto strided = train::predict_dataset(net, ds, {"CAM_FRONT"}, po);
+  const auto want = train::predicted_indices(ds.size(), po);
+  REQUIRE(want.size() >= 2);
+  REQUIRE(strided.predictions.frames.size() == want.size());
+  for (size_t i = 0; i < want.size(); ++i) CHECK(strided.predictions.frames[i].sample == ds.token(want[i]));
+  // Sample 0 is the same prediction either way (no context before the first frame of a scene).
+  const auto& a = all.predictions.frames[0].elements;
+  const auto& b = strided.predictions.frames[0].elements;
+  REQUIRE(a.size() == b.size());
+  for (size_t i = 0; i < a.size(); ++i) CHECK(a[i].score == Approx(b[i].score).margin(1e-6));
 }
