@@ -77,8 +77,8 @@ TEST_CASE("predict_dataset with a stride scores samples 0, k, 2k with their own 
   train::PredictOptions po;
   po.top_k = 3;
   po.num_frames = 2;
-  po.num_samples = 2;
-  const auto all = train::predict_dataset(net, ds, {"CAM_FRONT"}, po);  // samples 0, 1
+  po.num_samples = 1;
+  const auto all = train::predict_dataset(net, ds, {"CAM_FRONT"}, po);  // sample 0 only
   po.sample_stride = 2;
   po.num_samples = 0;
   const auto strided = train::predict_dataset(net, ds, {"CAM_FRONT"}, po);
