@@ -127,13 +127,15 @@ int run_eval(AppContext& ctx) {
     streams.insert(it->second.begin(), it->second.end());
   }
 
-  const ResultFile gt = read_result_file(*gt_path, FileKind::kGroundTruth);
-  ResultFile pred = read_result_file(*pred_path, FileKind::kPredictions);
+  ReadOptions read;
+  read.num_threads = static_cast<int>(eval.num_threads());
+  const ResultFile gt = read_result_file(*gt_path, FileKind::kGroundTruth, read);
+  ResultFile pred = read_result_file(*pred_path, FileKind::kPredictions, read);
   const bool ego = pred.meta.frame == CoordinateFrame::kEgo;
   if (ego) {
     spdlog::info("{}: ego-frame predictions; moving them to the view frames with the GT pipeline", *pred_path);
     pred = ego_predictions_to_views(pred, gt, streams, opts.data().gt(), eval.num_threads());
-    write_result_file(ctx.work_dir + "/predictions_view.json", pred, FileKind::kPredictions);
+    write_result_file(ctx.work_dir + "/predictions_view.json", pred, FileKind::kPredictions, read.num_threads);
   }
   const EvalResult result = evaluate(gt, pred, configs, eval, opts.data().gt().bev_range());
 

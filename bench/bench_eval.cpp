@@ -1,12 +1,23 @@
-// bench_eval: speed of the metric computation (issue 6): N frames x 50 predictions x 20 GT elements
-// of 100 points, one stream, Chamfer AP at 0.5 / 1.0 / 1.5 m, with 1 and 2 threads; then the
-// scene-level mIoU (200 x 400 canvas) on the same frames. Prints frames/s and the time projected
-// for the nuScenes val set (6019 samples x 6 views).
+// bench_eval: speed of the evaluation (docs/evaluation.md).
+// Metrics: N frames x 50 predictions x 20 GT elements of 100 points, one stream, Chamfer AP at
+// 0.5 / 1.0 / 1.5 m, with 1 and 2 threads; then the scene-level mIoU (200 x 400 canvas) on the
+// same frames. Prints frames/s and the time projected for nuScenes val (6019 samples x 6 views).
 //   bench_eval [--frames N] [--threads 1,2] [--miou-frames M]
+// Result files at dataset scale: writes a nuScenes-val-sized pair (6019 samples x 6 views, 50
+// predictions and 20 GT elements of P points per view) into DIR, then times what flexmap_eval
+// does with it: read both files, evaluate the 6-camera configuration, write the metrics. Prints
+// sizes, MB/s, frames/s, each stage and the peak memory (VmHWM) as one JSON line at the end; the
+// files stay in DIR for timing `flexmap_eval --predictions DIR/predictions.json
+// --ground-truth DIR/ground_truth.json` as a whole process.
+//   bench_eval --val-files DIR [--points 100] [--samples 6019] [--threads 2] [--read-only]
+// (--read-only: only the reading part, on files written before; it runs in a child process
+// anyway, so that its memory figures and page faults are those of a fresh process.)
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <random>
 #include <string>
 #include <vector>
@@ -15,6 +26,7 @@
 
 #include "flexmap/core/threading/runtime_env.h"
 #include "flexmap/eval/evaluator.h"
+#include "flexmap/eval/report.h"
 #include "flexmap/eval/result_file.h"
 #include "flexmap/geometry/polyline.h"
 
@@ -23,8 +35,8 @@ namespace {
 using namespace flexmap;
 using namespace flexmap::eval;
 
-// A random polyline of 4 vertices, 5 - 40 m long, inside +-28 m, resampled to 100 points.
-geometry::Polyline random_line(std::mt19937& rng) {
+// A random polyline of 4 vertices, 5 - 40 m long, inside +-28 m, resampled to `points` points.
+geometry::Polyline random_line(std::mt19937& rng, int64_t points = 100) {
   std::uniform_real_distribution<double> pos(-28, 28), ang(-M_PI, M_PI), len(5, 40), turn(-0.5, 0.5);
   for (;;) {
     Eigen::Vector2d p(pos(rng), pos(rng));
@@ -38,7 +50,7 @@ geometry::Polyline random_line(std::mt19937& rng) {
       inside = inside && std::abs(p.x()) < 30 && std::abs(p.y()) < 30;
       line.push_back(p);
     }
-    if (inside) return geometry::resample_by_length(line, 100);
+    if (inside) return geometry::resample_by_length(line, points);
   }
 }
 
@@ -46,27 +58,164 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// One GT frame (20 elements: 8 dividers, 4 crossings, 8 boundaries) and its predictions (a
+// detection near each GT element, 30 random ones).
+void make_frame(std::mt19937& rng, int64_t points, ResultFrame& g, ResultFrame& p) {
+  std::normal_distribution<double> jitter(0.0, 0.4);
+  std::uniform_real_distribution<double> score(0, 1);
+  for (int k = 0; k < 20; ++k) {
+    const int cls = k < 8 ? 0 : (k < 12 ? 1 : 2);
+    g.elements.push_back({cls, 1.0, random_line(rng, points)});
+    geometry::Polyline near = g.elements.back().points;
+    const Eigen::Vector2d off(jitter(rng), jitter(rng));
+    for (auto& q : near) q += off + 0.1 * Eigen::Vector2d(jitter(rng), jitter(rng));
+    p.elements.push_back({cls, score(rng), near});
+  }
+  for (int k = 0; k < 30; ++k) p.elements.push_back({k % 3, 0.5 * score(rng), random_line(rng, points)});
+}
+
+// Resident memory of this process (VmRSS) or its peak since the last reset_peak_rss (VmHWM), MiB.
+double rss_mib(const char* field = "VmHWM:") {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind(field, 0) == 0) return std::stod(line.substr(std::strlen(field))) / 1024.0;
+  }
+  return -1;
+}
+
+double file_mb(const std::string& path) { return static_cast<double>(std::filesystem::file_size(path)) / 1e6; }
+
+const std::vector<std::string>& nuscenes_cameras() {
+  static const std::vector<std::string> cams = {"CAM_FRONT", "CAM_FRONT_RIGHT", "CAM_FRONT_LEFT",
+                                                "CAM_BACK",  "CAM_BACK_LEFT",   "CAM_BACK_RIGHT"};
+  return cams;
+}
+
+// Generates and writes the nuScenes-val-sized pair (see the header).
+void write_val_files(const std::string& dir, int64_t samples, int64_t points, int threads) {
+  const auto& cams = nuscenes_cameras();
+  std::filesystem::create_directories(dir);
+  std::mt19937 rng(0);
+  ResultFile gt, pred;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int64_t s = 0; s < samples; ++s) {
+    for (const auto& cam : cams) {
+      ResultFrame g, p;
+      g.sample = p.sample = "sample_" + std::to_string(s);
+      g.view = p.view = cam;
+      make_frame(rng, points, g, p);
+      gt.frames.push_back(std::move(g));
+      pred.frames.push_back(std::move(p));
+    }
+  }
+  const double gen_s = seconds_since(t0);
+  auto t = std::chrono::steady_clock::now();
+  write_result_file(dir + "/predictions.json", pred, FileKind::kPredictions, threads);
+  const double write_pred_s = seconds_since(t);
+  t = std::chrono::steady_clock::now();
+  write_result_file(dir + "/ground_truth.json", gt, FileKind::kGroundTruth, threads);
+  const double write_gt_s = seconds_since(t);
+  const double pred_mb = file_mb(dir + "/predictions.json"), gt_mb = file_mb(dir + "/ground_truth.json");
+  std::printf("generated %lld samples x %zu views x (50 predictions + 20 GT) x %lld points (%.1f s)\n",
+              static_cast<long long>(samples), cams.size(), static_cast<long long>(points), gen_s);
+  std::printf(
+      "wrote predictions %.0f MB in %.1f s (%.0f MB/s), ground truth %.0f MB in %.1f s (%.0f MB/s), %d threads\n",
+      pred_mb, write_pred_s, pred_mb / write_pred_s, gt_mb, write_gt_s, gt_mb / write_gt_s, threads);
+  std::printf(
+      "{\"predictions_mb\": %.1f, \"ground_truth_mb\": %.1f, \"write_predictions_s\": %.2f, "
+      "\"write_ground_truth_s\": %.2f, \"write_mb_per_s\": %.0f}\n",
+      pred_mb, gt_mb, write_pred_s, write_gt_s, (pred_mb + gt_mb) / (write_pred_s + write_gt_s));
+  std::fflush(stdout);
+}
+
+// What flexmap_eval does with the pair, in a fresh process (its heap as the app's would be): read
+// both files, evaluate the 6-camera configuration, write the metrics.
+int read_val_files(const std::string& dir, int threads) {
+  const std::string pred_path = dir + "/predictions.json", gt_path = dir + "/ground_truth.json";
+  const double pred_mb = file_mb(pred_path), gt_mb = file_mb(gt_path);
+  ReadOptions ro;
+  ro.num_threads = threads;
+  const auto t_total = std::chrono::steady_clock::now();
+  auto t = t_total;
+  const ResultFile gt = read_result_file(gt_path, FileKind::kGroundTruth, ro);
+  const double read_gt_s = seconds_since(t);
+  const double rss_gt = rss_mib("VmRSS:");
+  t = std::chrono::steady_clock::now();
+  const ResultFile pred = read_result_file(pred_path, FileKind::kPredictions, ro);
+  const double read_pred_s = seconds_since(t);
+  const double rss_read = rss_mib("VmRSS:");
+  t = std::chrono::steady_clock::now();
+  EvalOptions o;
+  o.num_threads(threads);
+  o.miou("off");
+  const EvalResult r = evaluate(gt, pred, {{"all6", nuscenes_cameras()}}, o, {-30, -30, 30, 30});
+  const double eval_s = seconds_since(t);
+  t = std::chrono::steady_clock::now();
+  write_reports(dir, r, {{"bench", "bench_eval --val-files"}});
+  const double report_s = seconds_since(t);
+  const double total_s = seconds_since(t_total);
+  const double frames = static_cast<double>(pred.frames.size());
+  std::printf(
+      "read ground truth %.1f s (%.0f MB/s, %.0f frames/s), predictions %.1f s (%.0f MB/s, %.0f frames/s), "
+      "%d threads\n",
+      read_gt_s, gt_mb / read_gt_s, frames / read_gt_s, read_pred_s, pred_mb / read_pred_s, frames / read_pred_s,
+      threads);
+  std::printf("evaluate %.1f s (%.0f frames/s, mAP %.4f), write metrics %.2f s; read + evaluate + write: %.1f s\n",
+              eval_s, frames / eval_s, r.configs[0].map.value_or(-1), report_s, total_s);
+  const double peak = rss_mib();
+  std::printf("memory: %.0f MiB after the ground truth, %.0f MiB after both files, peak %.0f MiB\n", rss_gt, rss_read,
+              peak);
+  std::printf(
+      "{\"frames\": %.0f, \"threads\": %d, \"predictions_mb\": %.1f, \"ground_truth_mb\": %.1f, "
+      "\"read_ground_truth_s\": %.2f, \"read_predictions_s\": %.2f, \"read_mb_per_s\": %.0f, "
+      "\"read_frames_per_s\": %.0f, \"evaluate_s\": %.2f, \"write_metrics_s\": %.3f, \"total_s\": %.2f, "
+      "\"map\": %.6f, \"rss_after_read_mib\": %.0f, \"peak_rss_mib\": %.0f}\n",
+      frames, threads, pred_mb, gt_mb, read_gt_s, read_pred_s, (pred_mb + gt_mb) / (read_gt_s + read_pred_s),
+      2 * frames / (read_gt_s + read_pred_s), eval_s, report_s, total_s, r.configs[0].map.value_or(-1), rss_read, peak);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   flexmap::threading::apply_runtime_env(argc, argv);
-  int64_t frames = 6000, miou_frames = 1000;
+  int64_t frames = 6000, miou_frames = 1000, points = 100, samples = 6019;
   std::vector<int64_t> threads = {1, 2};
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (std::strcmp(argv[i], "--frames") == 0) frames = std::stoll(argv[i + 1]);
-    if (std::strcmp(argv[i], "--miou-frames") == 0) miou_frames = std::stoll(argv[i + 1]);
-    if (std::strcmp(argv[i], "--threads") == 0) {
+  std::string val_dir;
+  bool read_only = false;
+  for (int i = 1; i < argc; ++i) {
+    const char* arg = argv[i];
+    if (std::strcmp(arg, "--read-only") == 0) {
+      read_only = true;
+      continue;
+    }
+    if (i + 1 >= argc) break;
+    const char* value = argv[++i];
+    if (std::strcmp(arg, "--val-files") == 0) val_dir = value;
+    if (std::strcmp(arg, "--points") == 0) points = std::stoll(value);
+    if (std::strcmp(arg, "--samples") == 0) samples = std::stoll(value);
+    if (std::strcmp(arg, "--frames") == 0) frames = std::stoll(value);
+    if (std::strcmp(arg, "--miou-frames") == 0) miou_frames = std::stoll(value);
+    if (std::strcmp(arg, "--threads") == 0) {
       threads.clear();
-      for (const char* s = argv[i + 1]; *s;) {
+      for (const char* s = value; *s;) {
         threads.push_back(std::strtoll(s, const_cast<char**>(&s), 10));
         if (*s == ',') ++s;
       }
     }
   }
   spdlog::set_level(spdlog::level::warn);
+  if (!val_dir.empty()) {
+    const int t = static_cast<int>(threads.back());
+    if (read_only) return read_val_files(val_dir, t);
+    write_val_files(val_dir, samples, points, t);
+    const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+    const std::string child =
+        "'" + self + "' --val-files '" + val_dir + "' --threads " + std::to_string(t) + " --read-only";
+    return std::system(child.c_str()) == 0 ? 0 : 1;
+  }
   std::mt19937 rng(0);
-  std::normal_distribution<double> jitter(0.0, 0.4);
-  std::uniform_real_distribution<double> score(0, 1);
   ResultFile gt, pred;
   gt.source = "gt";
   pred.source = "pred";
@@ -83,16 +232,7 @@ int main(int argc, char** argv) {
     r << 0, 0, 1, -1, 0, 0, 0, -1, 0;
     cam.cam_to_ego = geometry::Rigid3::from_matrix(r, {1.5, 0, 1.6});
     g.camera = cam;
-    for (int k = 0; k < 20; ++k) {
-      const int cls = k < 8 ? 0 : (k < 12 ? 1 : 2);
-      g.elements.push_back({cls, 1.0, random_line(rng)});
-      // A detection near each GT: shifted by a random offset, plus per-point jitter.
-      geometry::Polyline near = g.elements.back().points;
-      const Eigen::Vector2d off(jitter(rng), jitter(rng));
-      for (auto& q : near) q += off + 0.1 * Eigen::Vector2d(jitter(rng), jitter(rng));
-      p.elements.push_back({cls, score(rng), near});
-    }
-    for (int k = 0; k < 30; ++k) p.elements.push_back({k % 3, 0.5 * score(rng), random_line(rng)});
+    make_frame(rng, 100, g, p);
     gt.frames.push_back(std::move(g));
     pred.frames.push_back(std::move(p));
   }
@@ -113,23 +253,6 @@ int main(int argc, char** argv) {
     std::printf("AP   threads %lld: %.2f s, %.0f frames/s, mAP %.4f; nuScenes val 6019 x 6 views: %.1f s\n",
                 static_cast<long long>(t), s, static_cast<double>(frames) / s, r.configs[0].map.value_or(-1),
                 val_frames / (static_cast<double>(frames) / s));
-  }
-  {
-    // File I/O of predictions (nlohmann DOM): 500 frames written and read back.
-    ResultFile part = pred;
-    part.frames.resize(static_cast<size_t>(std::min<int64_t>(500, frames)));
-    const std::string path = "/tmp/bench_eval_predictions.json";
-    auto t0 = std::chrono::steady_clock::now();
-    write_result_file(path, part, FileKind::kPredictions);
-    const double tw = seconds_since(t0);
-    t0 = std::chrono::steady_clock::now();
-    const ResultFile back = read_result_file(path, FileKind::kPredictions);
-    const double tr = seconds_since(t0);
-    std::printf(
-        "I/O  %zu prediction frames: write %.2f s, read %.2f s (%.0f frames/s read); 6019 x 6 views: read %.0f s\n",
-        back.frames.size(), tw, tr, static_cast<double>(back.frames.size()) / tr,
-        val_frames * tr / static_cast<double>(back.frames.size()));
-    std::remove(path.c_str());
   }
   if (miou_frames > 0) {
     gt.frames.resize(static_cast<size_t>(std::min(miou_frames, frames)));

@@ -43,3 +43,7 @@ endforeach()
 # The tree stays formatted (.clang-format, scripts/format.sh).
 add_test(NAME format_check COMMAND bash scripts/format.sh --check WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(format_check PROPERTIES ENVIRONMENT "${FLEXMAP_TEST_ENV}")
+# The JSON / result-file readers built alone with ASan + UBSan (about 2 minutes): slow.
+add_test(NAME sanitize_json COMMAND bash scripts/sanitize_json.sh WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(sanitize_json PROPERTIES LABELS slow
+                     ENVIRONMENT "FLEXMAP_SANITIZE_DIR=${CMAKE_BINARY_DIR}/sanitize-json")

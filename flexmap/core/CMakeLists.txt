@@ -1,6 +1,9 @@
 flexmap_area(core TORCH
   SOURCES
     error.cpp
+    json/json_number.cpp
+    json/json_cursor.cpp
+    json/json_stream.cpp
     config_tree.cpp
     config_reader.cpp
     logging.cpp

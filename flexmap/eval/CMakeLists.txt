@@ -2,7 +2,9 @@
 # name flexmap_eval belongs to the app (apps/flexmap_eval.cpp).
 flexmap_area(evaluation
   SOURCES
-    result_file.cpp
+    result_file_parse.cpp
+    result_file_read.cpp
+    result_file_write.cpp
     chamfer.cpp
     average_precision.cpp
     ego_predictions.cpp

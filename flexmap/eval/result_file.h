@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -52,19 +53,33 @@ struct ResultFile {
   std::string source;  // file path (or "<memory>") used in error messages
 };
 
-// Parses a file's JSON text. Checks: meta fields present and typed (units must be "m", frame
+// Reading (result_file_read.cpp). Checks: meta fields present and typed (units must be "m", frame
 // "view" or "ego", bev_range [x_min < x_max, y_min < y_max]); every frame has "sample" (and "view"
 // unless frame == "ego", where "view" must be absent) and "elements"; class ids in
 // [0, classes.size()); >= 2 finite points per element; predictions need a finite "score", ground
-// truth must not carry one; (sample, view) unique. `source` prefixes errors.
+// truth must not carry one; (sample, view) unique; a key given twice in an object is an error.
+// Every problem is an input error naming the source and the place (frames[i] (sample/view):
+// elements[j].points[k][1]); malformed JSON names the line and column. The text is streamed in
+// blocks: the frames are cut into chunks and parsed on ReadOptions::num_threads threads,
+// straight into the ResultFile, without a DOM; problems are reported in file order.
+struct ReadOptions {
+  int num_threads = 0;                   // frame-parsing threads; 0: one per core
+  size_t block_bytes = size_t{8} << 20;  // read block = chunk of frames handed to a thread
+};
+ResultFile read_result_file(const std::string& path, FileKind kind, const ReadOptions& options = {});
+// The same from text in memory; `source` prefixes errors.
+ResultFile parse_result_text(std::string_view text, FileKind kind, const std::string& source,
+                             const ReadOptions& options = {});
+// The same from a JSON value (its dump() is parsed; for tests and small files).
 ResultFile parse_result_file(const nlohmann::json& json, FileKind kind, const std::string& source);
-// Reads and parses a file (malformed JSON is an input error with the parser's position).
-ResultFile read_result_file(const std::string& path, FileKind kind);
 
-// The file as JSON (metadata written where present; scores only for predictions).
-nlohmann::json to_json(const ResultFile& file, FileKind kind);
-// Writes to_json(...) atomically, one frame per line.
-void write_result_file(const std::string& path, const ResultFile& file, FileKind kind);
+// Writing (result_file_write.cpp): metadata where present, scores only for predictions, numbers
+// in their shortest round-trip form (reading gives the same doubles bit for bit), one frame per
+// line, keys in the order sample, view, elements (class, score, points), then the metadata.
+// Non-finite numbers are an error naming the frame. `num_threads` formats frames in parallel.
+std::string format_result_file(const ResultFile& file, FileKind kind);
+// Writes the text atomically (temp file + rename), streamed: memory is a few blocks, not the file.
+void write_result_file(const std::string& path, const ResultFile& file, FileKind kind, int num_threads = 0);
 
 // "<sample>/<view>" (or "<sample>" for ego frames): the key used in messages and lookups.
 std::string frame_key(const std::string& sample, const std::string& view);

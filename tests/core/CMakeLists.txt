@@ -1,5 +1,6 @@
 flexmap_test(core TORCH
   test_error.cpp
+  test_json.cpp
   test_config_tree.cpp
   test_config_reader.cpp
   test_progress.cpp

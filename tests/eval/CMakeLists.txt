@@ -1,5 +1,7 @@
 flexmap_test(eval
   test_result_file.cpp
+  test_result_file_io.cpp
+  test_result_file_mutation.cpp
   test_chamfer.cpp
   test_average_precision.cpp
   test_ego_predictions.cpp

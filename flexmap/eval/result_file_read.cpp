@@ -1,0 +1,232 @@
+#include <algorithm>
+#include <deque>
+#include <exception>
+#include <future>
+#include <optional>
+#include <thread>
+#include <unordered_set>
+
+#include "flexmap/core/error.h"
+#include "flexmap/core/json/json_stream.h"
+#include "flexmap/eval/result_file.h"
+#include "flexmap/eval/result_file_parse.h"
+
+namespace flexmap::eval {
+
+namespace {
+
+// The frames of one chunk parsed up to the first problem (if any).
+struct ChunkFrames {
+  std::vector<ResultFrame> frames;
+  size_t first_index = 0;
+  std::exception_ptr error;     // the problem of frame first_index + frames.size()
+  std::string failed_identity;  // that frame's "<sample>/<view>" when it got that far
+};
+
+ChunkFrames parse_chunk(const json::ArrayChunk& chunk, const ResultMeta& meta, FileKind kind,
+                        const std::string& source) {
+  ChunkFrames out;
+  out.first_index = chunk.first_index;
+  out.frames.reserve(chunk.spans.size());
+  for (size_t i = 0; i < chunk.spans.size(); ++i) {
+    std::string identity;
+    try {
+      json::Cursor c(chunk.element(i), chunk.offset(i));
+      out.frames.push_back(detail::parse_frame(c, meta, kind, source, chunk.first_index + i, &identity));
+    } catch (...) {
+      out.error = std::current_exception();
+      out.failed_identity = identity;
+      break;
+    }
+  }
+  return out;
+}
+
+// Walks the document, streams the frames through worker threads, keeps them in file order.
+class DocumentReader {
+ public:
+  DocumentReader(json::Stream stream, FileKind kind, std::string source, int num_threads)
+      : stream_(std::move(stream)), kind_(kind), num_threads_(num_threads) {
+    file_.source = std::move(source);
+  }
+
+  ResultFile read() {
+    try {
+      walk();
+    } catch (const json::SyntaxError& e) {
+      const auto [line, column] = stream_.line_column(e.offset);
+      throw input_error(file_.source, "malformed JSON at line " + std::to_string(line) + ", column " +
+                                          std::to_string(column) + ": " + e.message);
+    }
+    return std::move(file_);
+  }
+
+ private:
+  const std::string& source() const { return file_.source; }
+
+  // A captured value, syntax-checked, as a cursor over `text` (which must outlive it).
+  json::Cursor captured(std::string& text) {
+    stream_.peek();
+    const uint64_t at = stream_.offset();
+    text = stream_.capture_value();
+    json::Cursor c(text, at);
+    json::Cursor check = c;
+    check.skip_value();
+    if (!check.at_end()) check.fail("expected ',' or '}' after an object member");
+    return c;
+  }
+
+  void walk() {
+    if (stream_.peek() != '{') {
+      std::string text;
+      captured(text);  // malformed text reads as malformed
+      if (stream_.peek() != '\0') throw json::SyntaxError(stream_.offset(), "unexpected text after the document");
+      throw input_error(source(), "expected a JSON object with \"meta\" and \"frames\"");
+    }
+    stream_.expect('{', "expected '{'");
+    bool have_meta = false, have_frames = false;
+    std::optional<uint64_t> frames_at;  // "frames" before "meta": read after it
+    for (bool first = true;;) {
+      const char c = stream_.peek();
+      if (c == '}') {
+        stream_.expect('}', "expected '}'");
+        break;
+      }
+      if (!first) stream_.expect(',', c == '\0' ? "expected ',' or '}'" : "expected ',' or '}' after an object member");
+      first = false;
+      std::string text;
+      json::Cursor k = captured(text);
+      if (k.peek_type() != json::Type::kString) k.fail("expected a key (a string)");
+      const std::string key = k.read_string();
+      stream_.expect(':', "expected ':' after an object key");
+      if ((key == "meta" && have_meta) || (key == "frames" && have_frames)) {
+        throw input_error(source(), "duplicate key \"" + key + "\"");
+      }
+      if (key == "meta") {
+        std::string meta_text;
+        json::Cursor m = captured(meta_text);
+        file_.meta = detail::parse_meta(m, source() + ": meta");
+        if (kind_ == FileKind::kGroundTruth && file_.meta.frame != CoordinateFrame::kView) {
+          throw input_error(source() + ": meta.frame", "ground truth must be in the view frame");
+        }
+        have_meta = true;
+      } else if (key == "frames") {
+        have_frames = true;
+        if (have_meta) {
+          read_frames();
+        } else {
+          stream_.peek();
+          frames_at = stream_.offset();
+          std::string skipped;
+          captured(skipped);
+        }
+      } else {
+        std::string skipped;
+        captured(skipped);
+      }
+    }
+    if (stream_.peek() != '\0') throw json::SyntaxError(stream_.offset(), "unexpected text after the document");
+    if (!have_meta) throw input_error(source(), "missing \"meta\"");
+    if (!have_frames) throw input_error(source(), "missing \"frames\"");
+    if (frames_at) {
+      stream_.seek(*frames_at);
+      read_frames();
+    }
+  }
+
+  void read_frames() {
+    if (stream_.peek() != '[') {
+      std::string text;
+      captured(text);
+      throw input_error(source() + ": frames", "expected a list");
+    }
+    // Declared after what the workers read (meta, source), destroyed (joined) first.
+    std::deque<std::future<ChunkFrames>> in_flight;
+    const size_t max_in_flight = static_cast<size_t>(num_threads_) + 1;
+    auto on_chunk = [&](json::ArrayChunk&& chunk) {
+      if (num_threads_ <= 1) {
+        merge(parse_chunk(chunk, file_.meta, kind_, source()));
+        return;
+      }
+      in_flight.push_back(std::async(
+          std::launch::async, [this, c = std::move(chunk)] { return parse_chunk(c, file_.meta, kind_, source()); }));
+      while (in_flight.size() > max_in_flight) collect(in_flight);
+    };
+    try {
+      stream_.stream_array(on_chunk);
+    } catch (...) {
+      if (chunk_failed_) throw;  // the first problem in file order; later chunks are only joined
+      // A problem found by the scan comes after those of the chunks already cut.
+      while (!in_flight.empty()) collect(in_flight);
+      throw;
+    }
+    while (!in_flight.empty()) collect(in_flight);
+  }
+
+  void collect(std::deque<std::future<ChunkFrames>>& in_flight) {
+    ChunkFrames r = in_flight.front().get();
+    in_flight.pop_front();
+    merge(std::move(r));
+  }
+
+  // Appends a chunk's frames in order; throws its first problem (chunk_failed_ says so).
+  void merge(ChunkFrames&& r) {
+    chunk_failed_ = true;
+    for (size_t i = 0; i < r.frames.size(); ++i) {
+      ResultFrame& f = r.frames[i];
+      check_unique(frame_key(f.sample, f.view), r.first_index + i);
+      file_.frames.push_back(std::move(f));
+    }
+    if (r.error) {
+      if (!r.failed_identity.empty()) check_unique(r.failed_identity, r.first_index + r.frames.size());
+      std::rethrow_exception(r.error);
+    }
+    chunk_failed_ = false;
+  }
+
+  void check_unique(const std::string& key, size_t index) {
+    if (!seen_.insert(key).second) {
+      throw input_error(source() + ": frames[" + std::to_string(index) + "] (" + key + ")", "duplicate frame");
+    }
+  }
+
+  json::Stream stream_;
+  FileKind kind_;
+  int num_threads_;
+  ResultFile file_;
+  std::unordered_set<std::string> seen_;
+  bool chunk_failed_ = false;
+};
+
+int resolve_threads(int num_threads) {
+  if (num_threads > 0) return num_threads;
+  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+}  // namespace
+
+std::string frame_key(const std::string& sample, const std::string& view) {
+  return view.empty() ? sample : sample + "/" + view;
+}
+
+ResultFile read_result_file(const std::string& path, FileKind kind, const ReadOptions& options) {
+  return DocumentReader(json::Stream::open_file(path, options.block_bytes), kind, path,
+                        resolve_threads(options.num_threads))
+      .read();
+}
+
+ResultFile parse_result_text(std::string_view text, FileKind kind, const std::string& source,
+                             const ReadOptions& options) {
+  return DocumentReader(json::Stream::from_text(text, options.block_bytes), kind, source,
+                        resolve_threads(options.num_threads))
+      .read();
+}
+
+ResultFile parse_result_file(const nlohmann::json& json, FileKind kind, const std::string& source) {
+  const std::string text = json.dump();
+  ReadOptions options;
+  options.num_threads = 1;
+  return parse_result_text(text, kind, source, options);
+}
+
+}  // namespace flexmap::eval

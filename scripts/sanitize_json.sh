@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Builds the JSON / result-file reader tests (tests/core/test_json.cpp,
+# tests/eval/test_result_file_mutation.cpp) alone with AddressSanitizer and UndefinedBehaviorSanitizer
+# and runs them: the readers of outside data under the sanitizers in a few minutes, without a
+# sanitized build of the whole tree (FLEXMAP_SANITIZE=address takes about an hour here).
+#   scripts/sanitize_json.sh [Catch2 test filters...]
+#   FLEXMAP_SANITIZE_DIR  build folder (default: build-sanitize-json)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${FLEXMAP_SANITIZE_DIR:-build-sanitize-json}
+launcher=()
+if command -v ccache >/dev/null 2>&1; then launcher=(ccache); fi
+mkdir -p "$out"
+sources=(
+  flexmap/core/error.cpp flexmap/core/atomic_file.cpp
+  flexmap/core/json/json_number.cpp flexmap/core/json/json_cursor.cpp flexmap/core/json/json_stream.cpp
+  flexmap/geometry/camera.cpp flexmap/geometry/transform.cpp flexmap/geometry/polyline.cpp
+  flexmap/eval/result_file_parse.cpp flexmap/eval/result_file_read.cpp flexmap/eval/result_file_write.cpp
+  tests/core/test_json.cpp tests/eval/test_result_file_mutation.cpp
+)
+main="$out/main.cpp"
+printf '#define CATCH_CONFIG_MAIN\n#include <catch2/catch.hpp>\n' > "$main"
+objects=()
+for src in "${sources[@]}" "$main"; do
+  obj="$out/$(echo "$src" | tr '/' '_').o"
+  echo "compiling $src"
+  "${launcher[@]}" ${CXX:-g++} -std=c++17 -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined \
+    -I. -Itests -I/usr/include/eigen3 -c "$src" -o "$obj" &
+  while [ "$(jobs -r | wc -l)" -ge "${FLEXMAP_JOBS:-2}" ]; do sleep 0.2; done
+  objects+=("$obj")
+done
+wait
+${CXX:-g++} -fsanitize=address,undefined "${objects[@]}" -o "$out/test_json_sanitized" -lpthread
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 "$out/test_json_sanitized" "$@"
