@@ -22,6 +22,8 @@
 #include <string>
 #include <vector>
 
+#include <sys/mman.h>
+
 #include <spdlog/spdlog.h>
 
 #include "flexmap/core/threading/runtime_env.h"
@@ -84,6 +86,20 @@ double rss_mib(const char* field = "VmHWM:") {
   return -1;
 }
 
+// The machine's roof for filling memory: seconds to first-touch 1 GiB of fresh anonymous memory
+// (one write per 4 KiB page). On this VM it is large and varies with the host (see
+// docs/evaluation.md); every byte the reader keeps pays it once.
+double first_touch_s_per_gib() {
+  const size_t n = size_t{1} << 30;
+  void* p = mmap(nullptr, n, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (p == MAP_FAILED) return -1;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (size_t i = 0; i < n; i += 4096) static_cast<volatile char*>(p)[i] = 1;
+  const double s = seconds_since(t0);
+  munmap(p, n);
+  return s;
+}
+
 double file_mb(const std::string& path) { return static_cast<double>(std::filesystem::file_size(path)) / 1e6; }
 
 const std::vector<std::string>& nuscenes_cameras() {
@@ -134,6 +150,7 @@ void write_val_files(const std::string& dir, int64_t samples, int64_t points, in
 int read_val_files(const std::string& dir, int threads) {
   const std::string pred_path = dir + "/predictions.json", gt_path = dir + "/ground_truth.json";
   const double pred_mb = file_mb(pred_path), gt_mb = file_mb(gt_path);
+  const double touch = first_touch_s_per_gib();
   ReadOptions ro;
   ro.num_threads = threads;
   const auto t_total = std::chrono::steady_clock::now();
@@ -166,13 +183,16 @@ int read_val_files(const std::string& dir, int threads) {
   const double peak = rss_mib();
   std::printf("memory: %.0f MiB after the ground truth, %.0f MiB after both files, peak %.0f MiB\n", rss_gt, rss_read,
               peak);
+  std::printf("machine: first touch of fresh memory %.2f s/GiB, i.e. about %.1f s of the total for the peak alone\n",
+              touch, touch * peak / 1024.0);
   std::printf(
       "{\"frames\": %.0f, \"threads\": %d, \"predictions_mb\": %.1f, \"ground_truth_mb\": %.1f, "
       "\"read_ground_truth_s\": %.2f, \"read_predictions_s\": %.2f, \"read_mb_per_s\": %.0f, "
       "\"read_frames_per_s\": %.0f, \"evaluate_s\": %.2f, \"write_metrics_s\": %.3f, \"total_s\": %.2f, "
-      "\"map\": %.6f, \"rss_after_read_mib\": %.0f, \"peak_rss_mib\": %.0f}\n",
+      "\"map\": %.6f, \"rss_after_read_mib\": %.0f, \"peak_rss_mib\": %.0f, \"first_touch_s_per_gib\": %.2f}\n",
       frames, threads, pred_mb, gt_mb, read_gt_s, read_pred_s, (pred_mb + gt_mb) / (read_gt_s + read_pred_s),
-      2 * frames / (read_gt_s + read_pred_s), eval_s, report_s, total_s, r.configs[0].map.value_or(-1), rss_read, peak);
+      2 * frames / (read_gt_s + read_pred_s), eval_s, report_s, total_s, r.configs[0].map.value_or(-1), rss_read, peak,
+      touch);
   return 0;
 }
 
