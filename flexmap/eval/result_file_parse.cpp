@@ -1,5 +1,6 @@
 #include "flexmap/eval/result_file_parse.h"
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <utility>
@@ -153,11 +154,16 @@ ResultElement parse_element(Cursor& c, FileKind kind, size_t num_classes, const 
   bool have_class = false, have_score = false, have_points = false;
   Cursor cls(std::string_view{}), score(std::string_view{});
   std::string_view class_text;
+  std::vector<std::string> other_keys;  // keys this reader does not use (rare)
   for (bool first = true; c.next_key(first, key);) {
     bool* seen = key == "class" ? &have_class : key == "score" ? &have_score : key == "points" ? &have_points : nullptr;
+    const bool repeated =
+        seen != nullptr ? *seen : std::find(other_keys.begin(), other_keys.end(), key) != other_keys.end();
+    if (repeated) throw input_error(where(), "duplicate key \"" + key + "\"");
     if (seen != nullptr) {
-      if (*seen) throw input_error(where(), "duplicate key \"" + key + "\"");
       *seen = true;
+    } else {
+      other_keys.push_back(key);
     }
     if (key == "points") {
       parse_points(c, out.points, where());

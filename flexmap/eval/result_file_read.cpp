@@ -3,6 +3,7 @@
 #include <exception>
 #include <future>
 #include <optional>
+#include <set>
 #include <thread>
 #include <unordered_set>
 
@@ -27,10 +28,10 @@ ChunkFrames parse_chunk(const json::ArrayChunk& chunk, const ResultMeta& meta, F
                         const std::string& source) {
   ChunkFrames out;
   out.first_index = chunk.first_index;
-  out.frames.reserve(chunk.spans.size());
   for (size_t i = 0; i < chunk.spans.size(); ++i) {
     std::string identity;
     try {
+      if (i == 0) out.frames.reserve(chunk.spans.size());
       json::Cursor c(chunk.element(i), chunk.offset(i));
       out.frames.push_back(detail::parse_frame(c, meta, kind, source, chunk.first_index + i, &identity));
     } catch (...) {
@@ -80,12 +81,13 @@ class DocumentReader {
     if (stream_.peek() != '{') {
       std::string text;
       captured(text);  // malformed text reads as malformed
-      if (stream_.peek() != '\0') throw json::SyntaxError(stream_.offset(), "unexpected text after the document");
+      if (!stream_.at_end()) throw json::SyntaxError(stream_.offset(), "unexpected text after the document");
       throw input_error(source(), "expected a JSON object with \"meta\" and \"frames\"");
     }
     stream_.expect('{', "expected '{'");
     bool have_meta = false, have_frames = false;
     std::optional<uint64_t> frames_at;  // "frames" before "meta": read after it
+    std::set<std::string> keys;
     for (bool first = true;;) {
       const char c = stream_.peek();
       if (c == '}') {
@@ -99,9 +101,7 @@ class DocumentReader {
       if (k.peek_type() != json::Type::kString) k.fail("expected a key (a string)");
       const std::string key = k.read_string();
       stream_.expect(':', "expected ':' after an object key");
-      if ((key == "meta" && have_meta) || (key == "frames" && have_frames)) {
-        throw input_error(source(), "duplicate key \"" + key + "\"");
-      }
+      if (!keys.insert(key).second) throw input_error(source(), "duplicate key \"" + key + "\"");
       if (key == "meta") {
         std::string meta_text;
         json::Cursor m = captured(meta_text);
@@ -115,17 +115,17 @@ class DocumentReader {
         if (have_meta) {
           read_frames();
         } else {
+          // Skipped by the structural scan only (no copy); read and checked after "meta".
           stream_.peek();
           frames_at = stream_.offset();
-          std::string skipped;
-          captured(skipped);
+          stream_.skip_value();
         }
       } else {
         std::string skipped;
         captured(skipped);
       }
     }
-    if (stream_.peek() != '\0') throw json::SyntaxError(stream_.offset(), "unexpected text after the document");
+    if (!stream_.at_end()) throw json::SyntaxError(stream_.offset(), "unexpected text after the document");
     if (!have_meta) throw input_error(source(), "missing \"meta\"");
     if (!have_frames) throw input_error(source(), "missing \"frames\"");
     if (frames_at) {
@@ -164,9 +164,9 @@ class DocumentReader {
   }
 
   void collect(std::deque<std::future<ChunkFrames>>& in_flight) {
-    ChunkFrames r = in_flight.front().get();
+    std::future<ChunkFrames> next = std::move(in_flight.front());
     in_flight.pop_front();
-    merge(std::move(r));
+    merge(next.get());
   }
 
   // Appends a chunk's frames in order; throws its first problem (chunk_failed_ says so).

@@ -209,6 +209,28 @@ TEST_CASE("malformed text names line and column, problems come in file order", "
         error_of(near, FileKind::kPredictions, threads, 256),
         Catch::Contains("frames[" + std::to_string(first_bad) + "]") && Catch::Contains("score: expected a number"));
   }
+  // A schema problem before a syntax problem of the list itself (a missing comma, too deep a
+  // nesting) is reported first, whatever the block size (the frames cut before the syntax
+  // problem are parsed before it is reported).
+  for (const std::string& later : {std::string("}{"), std::string(200, '[')}) {
+    std::string mixed = good;
+    const int bad_class = replace_from_frame(mixed, 3, "\"class\": ", "\"class\": 9");
+    size_t at = 0;
+    for (int i = 0; i <= bad_class + 3; ++i) at = mixed.find("{\"sample\": ", at + 1);
+    mixed.replace(at - 5, 3, later == "}{" ? "}  " : later);  // ",\n  " before that frame
+    for (const int threads : {1, 2}) {
+      for (const size_t block : {size_t{256}, size_t{8} << 20}) {
+        CHECK_THAT(error_of(mixed, FileKind::kPredictions, threads, block),
+                   Catch::Contains("frames[" + std::to_string(bad_class) + "]") && Catch::Contains("class id 9"));
+      }
+    }
+  }
+  CHECK_THAT(error_of(good.substr(0, good.size() - 1) + std::string(3, '\0'), FileKind::kPredictions),
+             Catch::Contains("unexpected text after the document"));
+  std::string empty_slot = good;
+  empty_slot.insert(empty_slot.find(",\n  {\"sample\": ") + 1, ",");
+  CHECK_THAT(error_of(empty_slot, FileKind::kPredictions),
+             Catch::Contains("malformed JSON") && Catch::Contains("expected a value"));
   // A duplicate frame is reported at the second occurrence, before a later problem.
   std::string dup = good;
   const size_t s5 = dup.find("\"sample\": \"sample_5\"");

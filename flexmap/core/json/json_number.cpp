@@ -1,11 +1,15 @@
 #include "flexmap/core/json/json_number.h"
 
 #include <charconv>
+#include <clocale>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <string>
+
+#include <locale.h>
+#include <stdlib.h>
 
 namespace flexmap::json {
 
@@ -75,9 +79,11 @@ inline double to_double(const char* begin, const char* end) {
   double v = 0;
   const auto r = std::from_chars(begin, end, v);
   if (r.ec == std::errc::result_out_of_range || r.ptr != end) {
-    // Overflow (+-inf) or underflow (subnormal or zero): strtod gives the IEEE result.
+    // Overflow (+-inf) or underflow (subnormal or zero): strtod gives the IEEE result, read in
+    // the C locale whatever LC_NUMERIC says.
+    static const locale_t c_locale = newlocale(LC_ALL_MASK, "C", static_cast<locale_t>(nullptr));
     const std::string text(begin, end);
-    v = std::strtod(text.c_str(), nullptr);
+    v = strtod_l(text.c_str(), nullptr, c_locale);
   }
   return v;
 }

@@ -92,7 +92,7 @@ template <typename TooDeep> bool scan(const char*& p, const char* end, ScanState
     }
 #endif
     if (p == end) return false;
-    const char* stop = std::min(end, p + 16);
+    const char* stop = p + std::min<std::ptrdiff_t>(16, end - p);
     while (p != stop) {
       const char c = *p++;
       if (c == '"') {
@@ -258,6 +258,8 @@ bool Stream::skip_ws() {
 
 char Stream::peek() { return skip_ws() ? buf_[pos_] : '\0'; }
 
+bool Stream::at_end() { return !skip_ws(); }
+
 void Stream::expect(char c, const char* message) {
   if (!skip_ws()) fail(std::string("unexpected end of input; ") + message);
   if (buf_[pos_] != c) fail(message);
@@ -266,7 +268,9 @@ void Stream::expect(char c, const char* message) {
 
 void Stream::scan_value(std::string* out) {
   if (!skip_ws()) fail("unexpected end of input; expected a value");
-  ScanState s = start_scan(buf_[pos_]);
+  const char first = buf_[pos_];
+  if (first == ',' || first == ']' || first == '}' || first == ':') fail("expected a value");
+  ScanState s = start_scan(first);
   auto too_deep = [this](const char* at) {
     throw SyntaxError(buf_base_ + static_cast<uint64_t>(at - buf_.get()),
                       "nesting deeper than " + std::to_string(kMaxDepth) + " levels");
@@ -298,6 +302,14 @@ size_t Stream::stream_array(const std::function<void(ArrayChunk&&)>& on_chunk) {
   expect('[', "expected '['");
   ArrayChunk chunk;
   size_t count = 0;
+  // Hands out the pending elements; `chunk` is fresh before on_chunk runs (if it throws, nothing
+  // is handed out twice), and the handed-out chunk gives its block back to the pool when done.
+  auto hand_out = [&](ArrayChunk& pending) {
+    ArrayChunk out = std::move(pending);
+    pending = ArrayChunk();
+    pending.first_index = count;
+    on_chunk(std::move(out));
+  };
   // Reads more input keeping buf_[keep, len_) (`keep` is updated to its new place). Complete
   // elements are handed out first: the buffer goes with them, the kept bytes start a new one.
   auto more = [&](size_t& keep) {
@@ -310,17 +322,29 @@ size_t Stream::stream_array(const std::function<void(ArrayChunk&&)>& on_chunk) {
       chunk.capacity = cap_;
       chunk.pool = pool_;
       chunk.base_offset = buf_base_;
-      on_chunk(std::move(chunk));
-      chunk = ArrayChunk();
-      chunk.first_index = count;
       buf_ = std::move(next);
       cap_ = cap;
       buf_base_ += keep;
       pos_ -= keep;
       len_ = kept;
       keep = 0;
+      hand_out(chunk);
     }
     return fill(keep);
+  };
+  // The pending elements copied out (the buffer still holds what follows them), handed out.
+  auto flush = [&] {
+    if (chunk.spans.empty()) return;
+    const size_t begin = chunk.spans.front().first, end = chunk.spans.back().second;
+    chunk.text.reset(new char[end - begin]);
+    chunk.capacity = end - begin;
+    std::memcpy(chunk.text.get(), buf_.get() + begin, end - begin);
+    for (auto& span : chunk.spans) {
+      span.first -= begin;
+      span.second -= begin;
+    }
+    chunk.base_offset = buf_base_ + begin;
+    hand_out(chunk);
   };
   auto ws = [&]() {
     for (;;) {
@@ -339,47 +363,44 @@ size_t Stream::stream_array(const std::function<void(ArrayChunk&&)>& on_chunk) {
     ++pos_;
     return 0;
   }
-  for (;;) {
-    // One element.
-    if (!ws()) fail("unexpected end of input; expected a value");
-    size_t element_start = pos_;
-    ScanState s = start_scan(buf_[pos_]);
+  try {
     for (;;) {
-      const char* p = buf_.get() + pos_;
-      const bool done = scan(p, buf_.get() + len_, s, too_deep);
-      pos_ = static_cast<size_t>(p - buf_.get());
-      if (done) break;
-      if (!more(element_start)) {
-        if (s.kind == ScanState::Kind::kScalar) break;
-        fail("unexpected end of input inside an array element");
+      // One element.
+      if (!ws()) fail("unexpected end of input; expected a value");
+      if (buf_[pos_] == ',' || buf_[pos_] == ']') fail("expected a value");
+      size_t element_start = pos_;
+      ScanState s = start_scan(buf_[pos_]);
+      for (;;) {
+        const char* p = buf_.get() + pos_;
+        const bool done = scan(p, buf_.get() + len_, s, too_deep);
+        pos_ = static_cast<size_t>(p - buf_.get());
+        if (done) break;
+        if (!more(element_start)) {
+          if (s.kind == ScanState::Kind::kScalar) break;
+          fail("unexpected end of input inside an array element");
+        }
       }
-    }
-    chunk.spans.emplace_back(element_start, pos_);
-    ++count;
-    // The separator.
-    if (!ws()) fail("unexpected end of input; expected ',' or ']'");
-    const char c = buf_[pos_];
-    if (c == ']') {
+      chunk.spans.emplace_back(element_start, pos_);
+      ++count;
+      // The separator.
+      if (!ws()) fail("unexpected end of input; expected ',' or ']'");
+      const char c = buf_[pos_];
+      if (c == ']') {
+        ++pos_;
+        break;
+      }
+      if (c != ',') fail("expected ',' or ']' after an array element");
       ++pos_;
-      break;
+      if (!ws()) fail("unexpected end of input; expected a value");
+      if (buf_[pos_] == ']') fail("expected a value after ','");
     }
-    if (c != ',') fail("expected ',' or ']' after an array element");
-    ++pos_;
-    if (!ws()) fail("unexpected end of input; expected a value");
-    if (buf_[pos_] == ']') fail("expected a value after ','");
+  } catch (const SyntaxError&) {
+    // The elements cut before the problem go out first: one of them may hold an earlier one.
+    const auto problem = std::current_exception();
+    flush();
+    std::rethrow_exception(problem);
   }
-  if (!chunk.spans.empty()) {
-    // The last elements: copied, the buffer still holds the rest of the document.
-    const size_t begin = chunk.spans.front().first, end = chunk.spans.back().second;
-    chunk.text.reset(new char[end - begin]);
-    std::memcpy(chunk.text.get(), buf_.get() + begin, end - begin);
-    for (auto& span : chunk.spans) {
-      span.first -= begin;
-      span.second -= begin;
-    }
-    chunk.base_offset = buf_base_ + begin;
-    on_chunk(std::move(chunk));
-  }
+  flush();
   return count;
 }
 

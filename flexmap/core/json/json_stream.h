@@ -4,7 +4,8 @@
 // The top level is walked here with small captured values; the long array's elements are cut into
 // chunks of whole elements by a structural scan (brackets and strings only, SSE2 where available)
 // and handed out as text to be parsed elsewhere, in parallel, with json::Cursor. Memory: one block
-// plus the chunks in flight, not the document.
+// plus the chunks in flight, not the document. When a syntax error stops the array, the elements
+// cut before it are handed out first, so that the caller can report problems in file order.
 //
 // Syntax errors are json::SyntaxError with the absolute byte offset; line_column() turns an offset
 // into a 1-based line and column (by re-reading the source: only on the error path).
@@ -70,8 +71,10 @@ class Stream {
   Stream& operator=(Stream&&) noexcept;
   ~Stream();
 
-  // The next non-whitespace character, 0 at the end of the input.
+  // The next non-whitespace character, 0 at the end of the input (or a NUL byte: see at_end).
   char peek();
+  // True when only whitespace is left.
+  bool at_end();
   // Consumes `c` (after whitespace) or throws SyntaxError with `message`.
   void expect(char c, const char* message);
   // The text of the next value, delimited structurally: its syntax is checked by parsing the
