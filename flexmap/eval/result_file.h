@@ -76,7 +76,8 @@ ResultFile parse_result_file(const nlohmann::json& json, FileKind kind, const st
 // Writing (result_file_write.cpp): metadata where present, scores only for predictions, numbers
 // in their shortest round-trip form (reading gives the same doubles bit for bit), one frame per
 // line, keys in the order sample, view, elements (class, score, points), then the metadata.
-// Non-finite numbers are an error naming the frame. `num_threads` formats frames in parallel.
+// Non-finite numbers and strings that are not UTF-8 are an error naming the frame (nothing is
+// left on disk then). `num_threads` formats frames in parallel (0: one per core).
 std::string format_result_file(const ResultFile& file, FileKind kind);
 // Writes the text atomically (temp file + rename), streamed: memory is a few blocks, not the file.
 void write_result_file(const std::string& path, const ResultFile& file, FileKind kind, int num_threads = 0);
