@@ -4,11 +4,11 @@
 #include <future>
 #include <optional>
 #include <set>
-#include <thread>
 #include <unordered_set>
 
 #include "flexmap/core/error.h"
 #include "flexmap/core/json/json_stream.h"
+#include "flexmap/core/threading/parallel_for.h"
 #include "flexmap/eval/result_file.h"
 #include "flexmap/eval/result_file_parse.h"
 
@@ -198,11 +198,6 @@ class DocumentReader {
   bool chunk_failed_ = false;
 };
 
-int resolve_threads(int num_threads) {
-  if (num_threads > 0) return num_threads;
-  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-}
-
 }  // namespace
 
 std::string frame_key(const std::string& sample, const std::string& view) {
@@ -211,14 +206,14 @@ std::string frame_key(const std::string& sample, const std::string& view) {
 
 ResultFile read_result_file(const std::string& path, FileKind kind, const ReadOptions& options) {
   return DocumentReader(json::Stream::open_file(path, options.block_bytes), kind, path,
-                        resolve_threads(options.num_threads))
+                        threading::resolve_threads(options.num_threads))
       .read();
 }
 
 ResultFile parse_result_text(std::string_view text, FileKind kind, const std::string& source,
                              const ReadOptions& options) {
   return DocumentReader(json::Stream::from_text(text, options.block_bytes), kind, source,
-                        resolve_threads(options.num_threads))
+                        threading::resolve_threads(options.num_threads))
       .read();
 }
 

@@ -3,12 +3,12 @@
 #include <deque>
 #include <future>
 #include <ostream>
-#include <thread>
 
 #include "flexmap/core/atomic_file.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/json/json_cursor.h"
 #include "flexmap/core/json/json_number.h"
+#include "flexmap/core/threading/parallel_for.h"
 #include "flexmap/eval/result_file.h"
 
 namespace flexmap::eval {
@@ -179,8 +179,7 @@ std::string format_result_file(const ResultFile& file, FileKind kind) {
 }
 
 void write_result_file(const std::string& path, const ResultFile& file, FileKind kind, int num_threads) {
-  const int threads =
-      num_threads > 0 ? num_threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = threading::resolve_threads(num_threads);
   write_file_atomic(path, [&](std::ostream& os) {
     format(file, kind, threads, path,
            [&os](const std::string& piece) { os.write(piece.data(), static_cast<std::streamsize>(piece.size())); });

@@ -226,6 +226,11 @@ uint64_t Stream::offset() const { return buf_base_ + pos_; }
 
 void Stream::fail(const std::string& message) const { throw SyntaxError(offset(), message); }
 
+void Stream::fail_too_deep(const char* at) const {
+  throw SyntaxError(buf_base_ + static_cast<uint64_t>(at - buf_.get()),
+                    "nesting deeper than " + std::to_string(kMaxDepth) + " levels");
+}
+
 bool Stream::fill(size_t& keep) {
   const size_t kept = len_ - keep;
   if (cap_ == 0 || cap_ < kept + block_ / 2) {
@@ -271,10 +276,7 @@ void Stream::scan_value(std::string* out) {
   const char first = buf_[pos_];
   if (first == ',' || first == ']' || first == '}' || first == ':') fail("expected a value");
   ScanState s = start_scan(first);
-  auto too_deep = [this](const char* at) {
-    throw SyntaxError(buf_base_ + static_cast<uint64_t>(at - buf_.get()),
-                      "nesting deeper than " + std::to_string(kMaxDepth) + " levels");
-  };
+  auto too_deep = [this](const char* at) { fail_too_deep(at); };
   for (;;) {
     const char* start = buf_.get() + pos_;
     const char* p = start;
@@ -354,10 +356,7 @@ size_t Stream::stream_array(const std::function<void(ArrayChunk&&)>& on_chunk) {
       if (!more(keep)) return false;
     }
   };
-  auto too_deep = [this](const char* at) {
-    throw SyntaxError(buf_base_ + static_cast<uint64_t>(at - buf_.get()),
-                      "nesting deeper than " + std::to_string(kMaxDepth) + " levels");
-  };
+  auto too_deep = [this](const char* at) { fail_too_deep(at); };
   if (!ws()) fail("unexpected end of input; expected a value or ']'");
   if (buf_[pos_] == ']') {
     ++pos_;

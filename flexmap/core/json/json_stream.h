@@ -105,6 +105,8 @@ class Stream {
   // Scans one value from pos_ structurally; with `out`, appends its bytes.
   void scan_value(std::string* out);
   [[noreturn]] void fail(const std::string& message) const;
+  // A bracket at `at` (inside the buffer) opens a level past kMaxDepth.
+  [[noreturn]] void fail_too_deep(const char* at) const;
 
   std::unique_ptr<Source> source_;
   size_t block_;
