@@ -130,14 +130,21 @@ int run_eval(AppContext& ctx) {
   ReadOptions read;
   read.num_threads = static_cast<int>(eval.num_threads());
   const ResultFile gt = read_result_file(*gt_path, FileKind::kGroundTruth, read);
-  ResultFile pred = read_result_file(*pred_path, FileKind::kPredictions, read);
-  const bool ego = pred.meta.frame == CoordinateFrame::kEgo;
+  const bool ego = read_result_meta(*pred_path, FileKind::kPredictions).frame == CoordinateFrame::kEgo;
+  // View-frame predictions are streamed through the matching (only what mIoU and the pictures
+  // draw is kept); ego-frame ones are read whole, moved to the view frames and written out.
+  ResultFile pred;
+  EvalResult result;
   if (ego) {
     spdlog::info("{}: ego-frame predictions; moving them to the view frames with the GT pipeline", *pred_path);
-    pred = ego_predictions_to_views(pred, gt, streams, opts.data().gt(), eval.num_threads());
+    pred = ego_predictions_to_views(read_result_file(*pred_path, FileKind::kPredictions, read), gt, streams,
+                                    opts.data().gt(), eval.num_threads());
     write_result_file(ctx.work_dir + "/predictions_view.json", pred, FileKind::kPredictions, read.num_threads);
+    result = evaluate(gt, pred, configs, eval, opts.data().gt().bev_range());
+  } else {
+    result = evaluate_file(gt, *pred_path, configs, eval, opts.data().gt().bev_range(), read,
+                           eval.vis() > 0 ? &pred : nullptr);
   }
-  const EvalResult result = evaluate(gt, pred, configs, eval, opts.data().gt().bev_range());
 
   ReportSettings settings = {
       {"config", cli.config_file() + " (resolved: " + ctx.work_dir + "/config.yaml)"},

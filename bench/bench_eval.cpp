@@ -9,9 +9,11 @@
 // sizes, MB/s, frames/s, each stage and the peak memory (VmHWM) as one JSON line at the end; the
 // files stay in DIR for timing `flexmap_eval --predictions DIR/predictions.json
 // --ground-truth DIR/ground_truth.json` as a whole process.
-//   bench_eval --val-files DIR [--points 100] [--samples 6019] [--threads 2] [--read-only]
+//   bench_eval --val-files DIR [--points 100] [--samples 6019] [--threads 2] [--read-only] [--whole]
 // (--read-only: only the reading part, on files written before; it runs in a child process
-// anyway, so that its memory figures and page faults are those of a fresh process.)
+// anyway, so that its memory figures and page faults are those of a fresh process. The
+// predictions are streamed through the matching as flexmap_eval does; --whole reads them into
+// memory first, then evaluates: the peer that shows what streaming saves.)
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -147,52 +149,66 @@ void write_val_files(const std::string& dir, int64_t samples, int64_t points, in
 
 // What flexmap_eval does with the pair, in a fresh process (its heap as the app's would be): read
 // both files, evaluate the 6-camera configuration, write the metrics.
-int read_val_files(const std::string& dir, int threads) {
+int read_val_files(const std::string& dir, int threads, bool whole) {
   const std::string pred_path = dir + "/predictions.json", gt_path = dir + "/ground_truth.json";
   const double pred_mb = file_mb(pred_path), gt_mb = file_mb(gt_path);
   const double touch = first_touch_s_per_gib();
   ReadOptions ro;
   ro.num_threads = threads;
+  EvalOptions o;
+  o.num_threads(threads);
+  o.miou("off");
+  const std::vector<NamedConfig> configs = {{"all6", nuscenes_cameras()}};
+  const std::vector<double> bev_range = {-30, -30, 30, 30};
   const auto t_total = std::chrono::steady_clock::now();
   auto t = t_total;
   const ResultFile gt = read_result_file(gt_path, FileKind::kGroundTruth, ro);
   const double read_gt_s = seconds_since(t);
   const double rss_gt = rss_mib("VmRSS:");
+  const double frames = static_cast<double>(gt.frames.size());
+  double read_pred_s = 0, eval_s = 0;
+  EvalResult r;
   t = std::chrono::steady_clock::now();
-  const ResultFile pred = read_result_file(pred_path, FileKind::kPredictions, ro);
-  const double read_pred_s = seconds_since(t);
-  const double rss_read = rss_mib("VmRSS:");
-  t = std::chrono::steady_clock::now();
-  EvalOptions o;
-  o.num_threads(threads);
-  o.miou("off");
-  const EvalResult r = evaluate(gt, pred, {{"all6", nuscenes_cameras()}}, o, {-30, -30, 30, 30});
-  const double eval_s = seconds_since(t);
+  if (whole) {
+    // The predictions read into memory first, then evaluated.
+    const ResultFile pred = read_result_file(pred_path, FileKind::kPredictions, ro);
+    read_pred_s = seconds_since(t);
+    t = std::chrono::steady_clock::now();
+    r = evaluate(gt, pred, configs, o, bev_range);
+    eval_s = seconds_since(t);
+  } else {
+    // What flexmap_eval does: the predictions streamed through the matching.
+    r = evaluate_file(gt, pred_path, configs, o, bev_range, ro);
+    eval_s = seconds_since(t);
+  }
   t = std::chrono::steady_clock::now();
   write_reports(dir, r, {{"bench", "bench_eval --val-files"}});
   const double report_s = seconds_since(t);
   const double total_s = seconds_since(t_total);
-  const double frames = static_cast<double>(pred.frames.size());
-  std::printf(
-      "read ground truth %.1f s (%.0f MB/s, %.0f frames/s), predictions %.1f s (%.0f MB/s, %.0f frames/s), "
-      "%d threads\n",
-      read_gt_s, gt_mb / read_gt_s, frames / read_gt_s, read_pred_s, pred_mb / read_pred_s, frames / read_pred_s,
-      threads);
-  std::printf("evaluate %.1f s (%.0f frames/s, mAP %.4f), write metrics %.2f s; read + evaluate + write: %.1f s\n",
-              eval_s, frames / eval_s, r.configs[0].map.value_or(-1), report_s, total_s);
+  std::printf("read ground truth %.1f s (%.0f MB/s, %.0f frames/s), %d threads\n", read_gt_s, gt_mb / read_gt_s,
+              frames / read_gt_s, threads);
+  if (whole) {
+    std::printf("read predictions whole %.1f s (%.0f MB/s, %.0f frames/s), then evaluate %.1f s (%.0f frames/s)\n",
+                read_pred_s, pred_mb / read_pred_s, frames / read_pred_s, eval_s, frames / eval_s);
+  } else {
+    std::printf("predictions streamed through the matching: read + evaluate %.1f s (%.0f MB/s, %.0f frames/s)\n",
+                eval_s, pred_mb / eval_s, frames / eval_s);
+  }
+  std::printf("mAP %.4f, write metrics %.2f s; read + evaluate + write: %.1f s\n", r.configs[0].map.value_or(-1),
+              report_s, total_s);
   const double peak = rss_mib();
-  std::printf("memory: %.0f MiB after the ground truth, %.0f MiB after both files, peak %.0f MiB\n", rss_gt, rss_read,
-              peak);
+  std::printf("memory: %.0f MiB after the ground truth, peak %.0f MiB\n", rss_gt, peak);
   std::printf("machine: first touch of fresh memory %.2f s/GiB, i.e. about %.1f s of the total for the peak alone\n",
               touch, touch * peak / 1024.0);
   std::printf(
-      "{\"frames\": %.0f, \"threads\": %d, \"predictions_mb\": %.1f, \"ground_truth_mb\": %.1f, "
-      "\"read_ground_truth_s\": %.2f, \"read_predictions_s\": %.2f, \"read_mb_per_s\": %.0f, "
-      "\"read_frames_per_s\": %.0f, \"evaluate_s\": %.2f, \"write_metrics_s\": %.3f, \"total_s\": %.2f, "
-      "\"map\": %.6f, \"rss_after_read_mib\": %.0f, \"peak_rss_mib\": %.0f, \"first_touch_s_per_gib\": %.2f}\n",
-      frames, threads, pred_mb, gt_mb, read_gt_s, read_pred_s, (pred_mb + gt_mb) / (read_gt_s + read_pred_s),
-      2 * frames / (read_gt_s + read_pred_s), eval_s, report_s, total_s, r.configs[0].map.value_or(-1), rss_read, peak,
-      touch);
+      "{\"frames\": %.0f, \"threads\": %d, \"mode\": \"%s\", \"predictions_mb\": %.1f, \"ground_truth_mb\": %.1f, "
+      "\"read_ground_truth_s\": %.2f, \"read_predictions_s\": %.2f, \"evaluate_s\": %.2f, "
+      "\"read_mb_per_s\": %.0f, \"read_frames_per_s\": %.0f, \"write_metrics_s\": %.3f, \"total_s\": %.2f, "
+      "\"map\": %.6f, \"rss_after_gt_mib\": %.0f, \"peak_rss_mib\": %.0f, \"first_touch_s_per_gib\": %.2f}\n",
+      frames, threads, whole ? "whole" : "streamed", pred_mb, gt_mb, read_gt_s, read_pred_s, eval_s,
+      whole ? (pred_mb + gt_mb) / (read_gt_s + read_pred_s) : gt_mb / read_gt_s,
+      whole ? 2 * frames / (read_gt_s + read_pred_s) : frames / read_gt_s, report_s, total_s,
+      r.configs[0].map.value_or(-1), rss_gt, peak, touch);
   return 0;
 }
 
@@ -203,11 +219,15 @@ int main(int argc, char** argv) {
   int64_t frames = 6000, miou_frames = 1000, points = 100, samples = 6019;
   std::vector<int64_t> threads = {1, 2};
   std::string val_dir;
-  bool read_only = false;
+  bool read_only = false, whole = false;
   for (int i = 1; i < argc; ++i) {
     const char* arg = argv[i];
     if (std::strcmp(arg, "--read-only") == 0) {
       read_only = true;
+      continue;
+    }
+    if (std::strcmp(arg, "--whole") == 0) {
+      whole = true;
       continue;
     }
     if (i + 1 >= argc) break;
@@ -228,11 +248,11 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::warn);
   if (!val_dir.empty()) {
     const int t = static_cast<int>(threads.back());
-    if (read_only) return read_val_files(val_dir, t);
+    if (read_only) return read_val_files(val_dir, t, whole);
     write_val_files(val_dir, samples, points, t);
     const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
-    const std::string child =
-        "'" + self + "' --val-files '" + val_dir + "' --threads " + std::to_string(t) + " --read-only";
+    const std::string child = "'" + self + "' --val-files '" + val_dir + "' --threads " + std::to_string(t) +
+                              " --read-only" + (whole ? " --whole" : "");
     return std::system(child.c_str()) == 0 ? 0 : 1;
   }
   std::mt19937 rng(0);

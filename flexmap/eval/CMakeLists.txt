@@ -9,6 +9,7 @@ flexmap_area(evaluation
     average_precision.cpp
     ego_predictions.cpp
     evaluator.cpp
+    evaluate.cpp
     miou.cpp
     report.cpp
     drawing.cpp

@@ -92,12 +92,23 @@ struct EvalResult {
 using NamedConfig = std::pair<std::string, std::vector<std::string>>;  // name, camera streams
 
 // Checks the files against each other and the options (classes, bev_range, frame pairing; see
-// docs/evaluation.md), matches every frame of the evaluated streams on options.num_threads()
-// threads and aggregates each configuration. `predictions` must be in the view frame (ego-frame
-// files go through ego_predictions_to_views first).
+// docs/evaluation.md; a prediction frame given twice is an error), matches every frame of the
+// evaluated streams on options.num_threads() threads and aggregates each configuration. `predictions` must be in the
+// view frame (ego-frame files go through ego_predictions_to_views first).
 EvalResult evaluate(const ResultFile& ground_truth, const ResultFile& predictions,
                     const std::vector<NamedConfig>& configs, const EvalOptions& options,
                     const std::vector<double>& bev_range);
+
+// The same with the predictions streamed from a file (stream_result_file): each prediction frame
+// is matched as it is parsed and dropped, so memory holds the ground truth and the matches, not the
+// predictions. Where a configuration computes mIoU (or `kept` is given), the elements with score >=
+// eval.score_threshold are kept, which is all the mIoU and the pictures use; *kept receives them
+// (the evaluated frames, in ground-truth order). The file must be in the view frame
+// (read_result_meta tells). Errors: those of read_result_file and of evaluate().
+EvalResult evaluate_file(const ResultFile& ground_truth, const std::string& predictions,
+                         const std::vector<NamedConfig>& configs, const EvalOptions& options,
+                         const std::vector<double>& bev_range, const ReadOptions& read = {},
+                         ResultFile* kept = nullptr);
 
 // The samples of a configuration in ground-truth file order, each with one GT frame per stream
 // (in stream order). Throws when a stream has no frame at all or a sample lacks one of the streams.

@@ -67,6 +67,26 @@ struct ReadOptions {
   size_t block_bytes = size_t{8} << 20;  // read block = chunk of frames handed to a thread
 };
 ResultFile read_result_file(const std::string& path, FileKind kind, const ReadOptions& options = {});
+// Only the meta object (the frames are not parsed; with "frames" before "meta" they are skipped by
+// the structural scan): what kind of file it is before streaming it.
+ResultMeta read_result_meta(const std::string& path, FileKind kind, const ReadOptions& options = {});
+
+// Streaming: the frames are handed to a consumer as they are parsed and not kept, so memory is a
+// few blocks. begin() runs once on the calling thread before the first frame; frame() runs on the
+// parsing threads, concurrently for frames of different chunks. The reader's checks and their
+// order are those of read_result_file, and an exception thrown by frame() is the problem of that
+// frame. A frame given twice reaches the consumer twice before the duplicate is reported, and
+// frames after a problem may still reach it: the consumer's state is void once this throws.
+class FrameConsumer {
+ public:
+  virtual ~FrameConsumer() = default;
+  virtual void begin(const ResultMeta& meta, const std::string& source) = 0;
+  virtual void frame(const ResultFrame& frame, size_t index) = 0;  // index: position in "frames"
+};
+// Returns the meta object.
+ResultMeta stream_result_file(const std::string& path, FileKind kind, FrameConsumer& consumer,
+                              const ReadOptions& options = {});
+
 // The same from text in memory; `source` prefixes errors.
 ResultFile parse_result_text(std::string_view text, FileKind kind, const std::string& source,
                              const ReadOptions& options = {});

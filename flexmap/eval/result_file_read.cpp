@@ -16,24 +16,33 @@ namespace flexmap::eval {
 
 namespace {
 
-// The frames of one chunk parsed up to the first problem (if any).
+// The frames of one chunk parsed up to the first problem (if any): kept, or handed to a consumer
+// (then only their keys are kept, for the duplicate check in file order).
 struct ChunkFrames {
   std::vector<ResultFrame> frames;
+  std::vector<std::string> keys;  // with a consumer: the keys of the frames it was given
   size_t first_index = 0;
   std::exception_ptr error;     // the problem of frame first_index + frames.size()
   std::string failed_identity;  // that frame's "<sample>/<view>" when it got that far
 };
 
-ChunkFrames parse_chunk(const json::ArrayChunk& chunk, const ResultMeta& meta, FileKind kind,
-                        const std::string& source) {
+ChunkFrames parse_chunk(const json::ArrayChunk& chunk, const ResultMeta& meta, FileKind kind, const std::string& source,
+                        FrameConsumer* consumer) {
   ChunkFrames out;
   out.first_index = chunk.first_index;
   for (size_t i = 0; i < chunk.spans.size(); ++i) {
     std::string identity;
     try {
-      if (i == 0) out.frames.reserve(chunk.spans.size());
+      if (i == 0 && consumer) out.keys.reserve(chunk.spans.size());
+      if (i == 0 && !consumer) out.frames.reserve(chunk.spans.size());
       json::Cursor c(chunk.element(i), chunk.offset(i));
-      out.frames.push_back(detail::parse_frame(c, meta, kind, source, chunk.first_index + i, &identity));
+      ResultFrame f = detail::parse_frame(c, meta, kind, source, chunk.first_index + i, &identity);
+      if (consumer) {
+        consumer->frame(f, chunk.first_index + i);
+        out.keys.push_back(std::move(identity));
+      } else {
+        out.frames.push_back(std::move(f));
+      }
     } catch (...) {
       out.error = std::current_exception();
       out.failed_identity = identity;
@@ -43,11 +52,13 @@ ChunkFrames parse_chunk(const json::ArrayChunk& chunk, const ResultMeta& meta, F
   return out;
 }
 
-// Walks the document, streams the frames through worker threads, keeps them in file order.
+// Walks the document, streams the frames through worker threads, keeps them in file order (or
+// hands them to a consumer). With meta_only it stops once "meta" is read.
 class DocumentReader {
  public:
-  DocumentReader(json::Stream stream, FileKind kind, std::string source, int num_threads)
-      : stream_(std::move(stream)), kind_(kind), num_threads_(num_threads) {
+  DocumentReader(json::Stream stream, FileKind kind, std::string source, int num_threads,
+                 FrameConsumer* consumer = nullptr, bool meta_only = false)
+      : stream_(std::move(stream)), kind_(kind), num_threads_(num_threads), consumer_(consumer), meta_only_(meta_only) {
     file_.source = std::move(source);
   }
 
@@ -110,6 +121,7 @@ class DocumentReader {
           throw input_error(source() + ": meta.frame", "ground truth must be in the view frame");
         }
         have_meta = true;
+        if (meta_only_) return;
       } else if (key == "frames") {
         have_frames = true;
         if (have_meta) {
@@ -140,16 +152,18 @@ class DocumentReader {
       captured(text);
       throw input_error(source() + ": frames", "expected a list");
     }
+    if (consumer_) consumer_->begin(file_.meta, source());
     // Declared after what the workers read (meta, source), destroyed (joined) first.
     std::deque<std::future<ChunkFrames>> in_flight;
     const size_t max_in_flight = static_cast<size_t>(num_threads_) + 1;
     auto on_chunk = [&](json::ArrayChunk&& chunk) {
       if (num_threads_ <= 1) {
-        merge(parse_chunk(chunk, file_.meta, kind_, source()));
+        merge(parse_chunk(chunk, file_.meta, kind_, source(), consumer_));
         return;
       }
-      in_flight.push_back(std::async(
-          std::launch::async, [this, c = std::move(chunk)] { return parse_chunk(c, file_.meta, kind_, source()); }));
+      in_flight.push_back(std::async(std::launch::async, [this, c = std::move(chunk)] {
+        return parse_chunk(c, file_.meta, kind_, source(), consumer_);
+      }));
       while (in_flight.size() > max_in_flight) collect(in_flight);
     };
     try {
@@ -177,6 +191,7 @@ class DocumentReader {
       check_unique(frame_key(f.sample, f.view), r.first_index + i);
       file_.frames.push_back(std::move(f));
     }
+    for (size_t i = 0; i < r.keys.size(); ++i) check_unique(r.keys[i], r.first_index + i);
     if (r.error) {
       if (!r.failed_identity.empty()) check_unique(r.failed_identity, r.first_index + r.frames.size());
       std::rethrow_exception(r.error);
@@ -193,6 +208,8 @@ class DocumentReader {
   json::Stream stream_;
   FileKind kind_;
   int num_threads_;
+  FrameConsumer* consumer_;
+  bool meta_only_;
   ResultFile file_;
   std::unordered_set<std::string> seen_;
   bool chunk_failed_ = false;
@@ -208,6 +225,18 @@ ResultFile read_result_file(const std::string& path, FileKind kind, const ReadOp
   return DocumentReader(json::Stream::open_file(path, options.block_bytes), kind, path,
                         threading::resolve_threads(options.num_threads))
       .read();
+}
+
+ResultMeta read_result_meta(const std::string& path, FileKind kind, const ReadOptions& options) {
+  return DocumentReader(json::Stream::open_file(path, options.block_bytes), kind, path, 1, nullptr, true).read().meta;
+}
+
+ResultMeta stream_result_file(const std::string& path, FileKind kind, FrameConsumer& consumer,
+                              const ReadOptions& options) {
+  return DocumentReader(json::Stream::open_file(path, options.block_bytes), kind, path,
+                        threading::resolve_threads(options.num_threads), &consumer)
+      .read()
+      .meta;
 }
 
 ResultFile parse_result_text(std::string_view text, FileKind kind, const std::string& source,

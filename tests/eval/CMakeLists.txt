@@ -6,6 +6,7 @@ flexmap_test(eval
   test_average_precision.cpp
   test_ego_predictions.cpp
   test_evaluator.cpp
+  test_streamed_evaluation.cpp
   test_miou.cpp
   test_report.cpp
   test_drawing.cpp
