@@ -8,6 +8,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <unordered_set>
 
 #include <spdlog/spdlog.h>
 #include <opencv2/imgcodecs.hpp>
@@ -142,8 +143,12 @@ int run_eval(AppContext& ctx) {
     write_result_file(ctx.work_dir + "/predictions_view.json", pred, FileKind::kPredictions, read.num_threads);
     result = evaluate(gt, pred, configs, eval, opts.data().gt().bev_range());
   } else {
+    std::unordered_set<std::string> drawn;  // the prediction frames the pictures need
+    for (const NamedConfig& c : configs) {
+      if (eval.vis() > 0) drawn.merge(picture_frames(gt, c, eval.vis()));
+    }
     result = evaluate_file(gt, *pred_path, configs, eval, opts.data().gt().bev_range(), read,
-                           eval.vis() > 0 ? &pred : nullptr);
+                           eval.vis() > 0 ? &pred : nullptr, &drawn);
   }
 
   ReportSettings settings = {

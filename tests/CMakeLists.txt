@@ -47,3 +47,7 @@ set_tests_properties(format_check PROPERTIES ENVIRONMENT "${FLEXMAP_TEST_ENV}")
 add_test(NAME sanitize_json COMMAND bash scripts/sanitize_json.sh WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(sanitize_json PROPERTIES LABELS slow
                      ENVIRONMENT "FLEXMAP_SANITIZE_DIR=${CMAKE_BINARY_DIR}/sanitize-json")
+# The streamed evaluation (parsing threads matching frames) built alone with TSan: slow.
+add_test(NAME sanitize_threads COMMAND bash scripts/sanitize_json.sh --thread WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(sanitize_threads PROPERTIES LABELS slow
+                     ENVIRONMENT "FLEXMAP_SANITIZE_DIR=${CMAKE_BINARY_DIR}/sanitize-threads")

@@ -89,20 +89,40 @@ enum class Keep {
 // Pairs each prediction frame with its ground-truth frame and matches the pair at once, on the
 // caller's threads (frame() is thread-safe); finish() checks the pairing and aggregates. Every GT
 // frame of an evaluated stream needs a prediction frame and every prediction frame a GT frame.
+// The mIoU of a sample is accumulated as soon as its last view has arrived, and a copied
+// prediction frame is dropped after its last sample (unless the caller keeps it), so streaming
+// holds the predictions of the samples still incomplete, not of the file.
 class PredictionMatcher final : public FrameConsumer {
  public:
   PredictionMatcher(const ResultFile& gt, const std::vector<NamedConfig>& configs, const EvalOptions& options,
                     const std::vector<double>& bev_range)
-      : gt_(gt), configs_(configs), options_(options), bev_range_(bev_range), s_(match_settings(options, bev_range)) {
+      : gt_(gt),
+        configs_(configs),
+        options_(options),
+        bev_range_(bev_range),
+        s_(match_settings(options, bev_range)),
+        miou_settings_(miou_settings(options, s_.num_classes)) {
     check_meta(gt.meta, gt.source, options, bev_range);
     std::set<std::string> streams;
-    for (const NamedConfig& c : configs) {
+    const size_t n = gt.frames.size();
+    sample_uses_.resize(n);
+    for (size_t ci = 0; ci < configs.size(); ++ci) {
+      const NamedConfig& c = configs[ci];
       samples_.push_back(config_samples(gt, c));
       notes_.push_back(miou_note(options, samples_.back()));
-      needs_predictions_ = needs_predictions_ || notes_.back().empty();
       streams.insert(c.second.begin(), c.second.end());
+      views_left_.emplace_back();
+      miou_counts_.emplace_back();
+      if (!notes_.back().empty()) continue;
+      needs_predictions_ = true;
+      const auto& samples = samples_.back();
+      views_left_.back() = std::make_unique<std::atomic<int>[]>(samples.size());
+      miou_counts_.back().assign(2, std::vector<int64_t>(static_cast<size_t>(s_.num_classes), 0));
+      for (size_t si = 0; si < samples.size(); ++si) {
+        views_left_.back()[si] = static_cast<int>(samples[si].size());
+        for (const ResultFrame* f : samples[si]) sample_uses_[gt_position(f)].emplace_back(ci, si);
+      }
     }
-    const size_t n = gt.frames.size();
     gt_index_.reserve(n);
     evaluated_.assign(n, false);
     for (size_t i = 0; i < n; ++i) {
@@ -113,8 +133,13 @@ class PredictionMatcher final : public FrameConsumer {
     }
     matches_.resize(n);
     claimed_ = std::make_unique<std::atomic<bool>[]>(n);
-    for (size_t i = 0; i < n; ++i) claimed_[i] = false;
+    uses_left_ = std::make_unique<std::atomic<int>[]>(n);
+    for (size_t i = 0; i < n; ++i) {
+      claimed_[i] = false;
+      uses_left_[i] = static_cast<int>(sample_uses_[i].size());
+    }
     pred_of_.assign(n, nullptr);
+    for_caller_.assign(n, false);
     // Progress only for runs long enough to need it (a few thousand frames take about a second).
     if (num_evaluated_ >= 4096) {
       progress_.emplace("eval", static_cast<int64_t>(num_evaluated_),
@@ -125,9 +150,15 @@ class PredictionMatcher final : public FrameConsumer {
   // Whether some configuration computes mIoU (then predictions must be kept).
   bool needs_predictions() const { return needs_predictions_; }
 
-  void set_keep(Keep keep) {
+  // kCopy: `for_caller` (or every evaluated frame when null) names the frames kept_predictions() returns.
+  void set_keep(Keep keep, const std::unordered_set<std::string>* for_caller = nullptr) {
     keep_ = keep;
-    if (keep_ == Keep::kCopy) kept_.resize(gt_.frames.size());
+    if (keep_ != Keep::kCopy) return;
+    kept_.resize(gt_.frames.size());
+    for (size_t i = 0; i < gt_.frames.size(); ++i) {
+      for_caller_[i] = evaluated_[i] && (for_caller == nullptr ||
+                                         for_caller->count(frame_key(gt_.frames[i].sample, gt_.frames[i].view)) > 0);
+    }
   }
 
   void begin(const ResultMeta& meta, const std::string& source) override {
@@ -156,7 +187,7 @@ class PredictionMatcher final : public FrameConsumer {
     matches_[i] = match_frame(f.elements, gt_.frames[i].elements, s_, key);
     if (keep_ == Keep::kReference) {
       pred_of_[i] = &f;
-    } else if (keep_ == Keep::kCopy) {
+    } else if (keep_ == Keep::kCopy && (for_caller_[i] || !sample_uses_[i].empty())) {
       ResultFrame& k = kept_[i];
       k.sample = f.sample;
       k.view = f.view;
@@ -164,6 +195,10 @@ class PredictionMatcher final : public FrameConsumer {
         if (e.score >= options_.score_threshold()) k.elements.push_back(e);
       }
       pred_of_[i] = &k;
+    }
+    // The release of this fetch_sub publishes pred_of_[i] to the thread that completes the sample.
+    for (const auto& [ci, si] : sample_uses_[i]) {
+      if (views_left_[ci][si].fetch_sub(1) == 1) add_sample_miou(ci, si);
     }
     if (progress_ && (matched_.fetch_add(1) + 1) % 256 == 0) {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -181,7 +216,6 @@ class PredictionMatcher final : public FrameConsumer {
     result.classes = options_.classes();
     result.thresholds = options_.thresholds();
     warn_clamped(result);
-    const MiouSettings ms = miou_settings(options_, s_.num_classes);
     for (size_t ci = 0; ci < configs_.size(); ++ci) {
       ConfigMetrics cm;
       cm.name = configs_[ci].first;
@@ -190,7 +224,7 @@ class PredictionMatcher final : public FrameConsumer {
       add_ap_metrics(cm, samples_[ci]);
       cm.miou_note = notes_[ci];
       if (cm.miou_note.empty()) {
-        cm.miou = scene_miou(samples_[ci], predictions_of(samples_[ci]), ms, options_.num_threads());
+        cm.miou = miou_from_counts(miou_counts_[ci][0], miou_counts_[ci][1]);
       } else if (options_.miou() == "auto") {
         result.warnings.push_back(cm.name + ": " + cm.miou_note);
       }
@@ -206,7 +240,7 @@ class PredictionMatcher final : public FrameConsumer {
     out.meta = pred_meta_;
     out.source = pred_source_;
     for (size_t i = 0; i < kept_.size(); ++i) {
-      if (pred_of_[i] != nullptr) out.frames.push_back(std::move(kept_[i]));
+      if (for_caller_[i]) out.frames.push_back(std::move(kept_[i]));
     }
     return out;
   }
@@ -261,16 +295,30 @@ class PredictionMatcher final : public FrameConsumer {
     cm.map = mean_ap(cm.overall);
   }
 
-  std::vector<std::vector<const ResultFrame*>> predictions_of(
-      const std::vector<std::vector<const ResultFrame*>>& samples) const {
-    std::vector<std::vector<const ResultFrame*>> out;
-    out.reserve(samples.size());
-    for (const auto& views : samples) {
-      std::vector<const ResultFrame*> p;
-      for (const ResultFrame* f : views) p.push_back(pred_of_[gt_position(f)]);
-      out.push_back(std::move(p));
+  // Sample si of configuration ci has all its views: its mIoU pixel counts are added, and the
+  // copies no other sample needs are dropped.
+  void add_sample_miou(size_t ci, size_t si) {
+    const std::vector<const ResultFrame*>& views = samples_[ci][si];
+    std::vector<const ResultFrame*> preds;
+    for (const ResultFrame* f : views) preds.push_back(pred_of_[gt_position(f)]);
+    const size_t nc = static_cast<size_t>(s_.num_classes);
+    std::vector<int64_t> inter(nc, 0), uni(nc, 0);
+    accumulate_sample(views, preds, miou_settings_, inter, uni);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (size_t c = 0; c < nc; ++c) {
+        miou_counts_[ci][0][c] += inter[c];
+        miou_counts_[ci][1][c] += uni[c];
+      }
     }
-    return out;
+    if (keep_ != Keep::kCopy) return;
+    for (const ResultFrame* f : views) {
+      const size_t g = gt_position(f);
+      if (uses_left_[g].fetch_sub(1) == 1 && !for_caller_[g]) {
+        ResultFrame().elements.swap(kept_[g].elements);  // frees them
+        pred_of_[g] = nullptr;
+      }
+    }
   }
 
   const ResultFile& gt_;
@@ -278,9 +326,15 @@ class PredictionMatcher final : public FrameConsumer {
   const EvalOptions& options_;
   const std::vector<double>& bev_range_;
   const MatchSettings s_;
+  const MiouSettings miou_settings_;
   std::vector<std::vector<std::vector<const ResultFrame*>>> samples_;  // [config] config_samples
   std::vector<std::string> notes_;                                     // [config] miou_note
   bool needs_predictions_ = false;
+  // mIoU: per GT frame the (configuration, sample) pairs that draw it; per configuration the views
+  // each sample still waits for and the [intersection, union] pixel counts.
+  std::vector<std::vector<std::pair<size_t, size_t>>> sample_uses_;
+  std::vector<std::unique_ptr<std::atomic<int>[]>> views_left_;
+  std::vector<std::vector<std::vector<int64_t>>> miou_counts_;
   std::unordered_map<std::string, size_t> gt_index_;  // frame key -> GT frame
   std::vector<bool> evaluated_;                       // [GT frame] its stream is evaluated (read-only)
   size_t num_evaluated_ = 0;
@@ -292,7 +346,9 @@ class PredictionMatcher final : public FrameConsumer {
   std::unique_ptr<std::atomic<bool>[]> claimed_;
   std::vector<const ResultFrame*> pred_of_;
   std::vector<ResultFrame> kept_;
-  std::mutex mutex_;  // guards the orphans and the progress
+  std::unique_ptr<std::atomic<int>[]> uses_left_;  // [GT frame] samples that have not drawn it yet
+  std::vector<bool> for_caller_;                   // [GT frame] kept for kept_predictions() (read-only)
+  std::mutex mutex_;                               // guards the orphans, the progress and the mIoU counts
   int64_t orphans_ = 0;
   size_t first_orphan_index_ = 0;
   std::string first_orphan_;
@@ -321,9 +377,11 @@ EvalResult evaluate(const ResultFile& gt, const ResultFile& pred, const std::vec
 
 EvalResult evaluate_file(const ResultFile& gt, const std::string& predictions, const std::vector<NamedConfig>& configs,
                          const EvalOptions& options, const std::vector<double>& bev_range, const ReadOptions& read,
-                         ResultFile* kept) {
+                         ResultFile* kept, const std::unordered_set<std::string>* kept_frames) {
   PredictionMatcher matcher(gt, configs, options, bev_range);
-  matcher.set_keep(matcher.needs_predictions() || kept != nullptr ? Keep::kCopy : Keep::kNone);
+  static const std::unordered_set<std::string> kNoFrames;
+  if (matcher.needs_predictions() || kept != nullptr)
+    matcher.set_keep(Keep::kCopy, kept == nullptr ? &kNoFrames : kept_frames);
   stream_result_file(predictions, FileKind::kPredictions, matcher, read);
   EvalResult result = matcher.finish();
   if (kept != nullptr) *kept = matcher.kept_predictions();

@@ -14,6 +14,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -100,15 +101,17 @@ EvalResult evaluate(const ResultFile& ground_truth, const ResultFile& prediction
                     const std::vector<double>& bev_range);
 
 // The same with the predictions streamed from a file (stream_result_file): each prediction frame
-// is matched as it is parsed and dropped, so memory holds the ground truth and the matches, not the
-// predictions. Where a configuration computes mIoU (or `kept` is given), the elements with score >=
-// eval.score_threshold are kept, which is all the mIoU and the pictures use; *kept receives them
-// (the evaluated frames, in ground-truth order). The file must be in the view frame
-// (read_result_meta tells). Errors: those of read_result_file and of evaluate().
+// is matched as it is parsed and dropped, and the mIoU of a sample is added once its last view has
+// arrived, so memory holds the ground truth and the matches, not the predictions (only those of
+// samples still incomplete). Metrics equal evaluate()'s exactly. When `kept` is given it receives
+// the elements with score >= eval.score_threshold (what the pictures draw) of the evaluated frames
+// named in *kept_frames (frame keys; every evaluated frame when null), in ground-truth order. The
+// file must be in the view frame (read_result_meta tells). Errors: those of read_result_file and
+// of evaluate().
 EvalResult evaluate_file(const ResultFile& ground_truth, const std::string& predictions,
                          const std::vector<NamedConfig>& configs, const EvalOptions& options,
-                         const std::vector<double>& bev_range, const ReadOptions& read = {},
-                         ResultFile* kept = nullptr);
+                         const std::vector<double>& bev_range, const ReadOptions& read = {}, ResultFile* kept = nullptr,
+                         const std::unordered_set<std::string>* kept_frames = nullptr);
 
 // The samples of a configuration in ground-truth file order, each with one GT frame per stream
 // (in stream order). Throws when a stream has no frame at all or a sample lacks one of the streams.

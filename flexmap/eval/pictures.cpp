@@ -3,23 +3,78 @@
 #include <filesystem>
 #include <map>
 #include <set>
+#include <unordered_map>
 
 #include <spdlog/spdlog.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "flexmap/core/error.h"
+
 namespace flexmap::eval {
+
+namespace {
+
+// The first `count` samples of a configuration, and the samples of each of their scenes when the
+// scene map can be drawn (every GT frame of the scene has "camera" and "ego_pose").
+struct PictureSamples {
+  std::vector<std::vector<const ResultFrame*>> first;
+  std::map<std::string, std::vector<std::vector<const ResultFrame*>>> scenes;  // posed scenes only
+  std::set<std::string> unposed;
+};
+
+PictureSamples picture_samples(const ResultFile& gt, const NamedConfig& config, int64_t count) {
+  const auto samples = config_samples(gt, config);
+  PictureSamples out;
+  std::set<std::string> scenes;
+  for (size_t i = 0; i < samples.size() && static_cast<int64_t>(i) < count; ++i) {
+    out.first.push_back(samples[i]);
+    scenes.insert(samples[i].front()->scene);
+  }
+  for (const auto& views : samples) {
+    const std::string& scene = views.front()->scene;
+    if (scenes.count(scene) == 0) continue;
+    bool posed = true;
+    for (const ResultFrame* g : views) posed = posed && g->camera && g->ego_pose;
+    if (!posed) out.unposed.insert(scene);
+    out.scenes[scene].push_back(views);
+  }
+  for (const std::string& scene : out.unposed) out.scenes.erase(scene);
+  return out;
+}
+
+}  // namespace
+
+std::unordered_set<std::string> picture_frames(const ResultFile& gt, const NamedConfig& config, int64_t count) {
+  const PictureSamples ps = picture_samples(gt, config, count);
+  std::unordered_set<std::string> keys;
+  for (const auto& views : ps.first) {
+    for (const ResultFrame* g : views) keys.insert(frame_key(g->sample, g->view));
+  }
+  for (const auto& [scene, samples] : ps.scenes) {
+    for (const auto& views : samples) {
+      for (const ResultFrame* g : views) keys.insert(frame_key(g->sample, g->view));
+    }
+  }
+  return keys;
+}
 
 void write_config_pictures(const std::string& dir, const ResultFile& gt, const ResultFile& pred,
                            const NamedConfig& config, int64_t count, const DrawSettings& ds,
                            const std::string& gt_dir) {
-  std::map<std::string, const ResultFrame*> pred_by_key;
-  for (const ResultFrame& f : pred.frames) pred_by_key[frame_key(f.sample, f.view)] = &f;
-  const auto samples = config_samples(gt, config);
+  std::unordered_map<std::string, const ResultFrame*> pred_by_key;
+  for (const ResultFrame& f : pred.frames) pred_by_key.emplace(frame_key(f.sample, f.view), &f);
+  auto pred_of = [&](const ResultFrame* g) {
+    const auto it = pred_by_key.find(frame_key(g->sample, g->view));
+    if (it == pred_by_key.end()) {
+      throw runtime_error(pred.source, "no prediction frame " + frame_key(g->sample, g->view) + " to draw");
+    }
+    return it->second;
+  };
+  const PictureSamples ps = picture_samples(gt, config, count);
   const std::string out = dir + "/vis/" + config.first;
-  std::set<std::string> scenes;
-  for (size_t i = 0; i < samples.size() && static_cast<int64_t>(i) < count; ++i) {
-    for (const ResultFrame* g : samples[i]) {
-      const ResultFrame* p = pred_by_key.at(frame_key(g->sample, g->view));
+  for (const auto& views : ps.first) {
+    for (const ResultFrame* g : views) {
+      const ResultFrame* p = pred_of(g);
       const std::string stem = out + "/" + g->sample + "_" + g->view;
       write_png(stem + "_bev.png", draw_bev_view(*g, p, ds));
       if (g->camera) {
@@ -32,27 +87,19 @@ void write_config_pictures(const std::string& dir, const ResultFile& gt, const R
         write_png(stem + "_cam.png", draw_camera_view(*g, p, image, ds));
       }
     }
-    scenes.insert(samples[i].front()->scene);
   }
-  for (const std::string& scene : scenes) {
-    std::vector<std::vector<const ResultFrame*>> gs, ps;
-    bool posed = true;
+  for (const std::string& scene : ps.unposed) {
+    spdlog::warn("scene {}: no scene map (it needs \"camera\" and \"ego_pose\" on every ground-truth frame)",
+                 scene.empty() ? "all" : scene);
+  }
+  for (const auto& [scene, samples] : ps.scenes) {
+    std::vector<std::vector<const ResultFrame*>> preds;
     for (const auto& views : samples) {
-      if (views.front()->scene != scene) continue;
       std::vector<const ResultFrame*> p;
-      for (const ResultFrame* g : views) {
-        posed = posed && g->camera && g->ego_pose;
-        p.push_back(pred_by_key.at(frame_key(g->sample, g->view)));
-      }
-      gs.push_back(views);
-      ps.push_back(std::move(p));
+      for (const ResultFrame* g : views) p.push_back(pred_of(g));
+      preds.push_back(std::move(p));
     }
-    const std::string name = scene.empty() ? "all" : scene;
-    if (!posed) {
-      spdlog::warn("scene {}: no scene map (it needs \"camera\" and \"ego_pose\" on every ground-truth frame)", name);
-      continue;
-    }
-    write_png(out + "/scene_" + name + ".png", draw_scene_map(gs, ps, ds));
+    write_png(out + "/scene_" + (scene.empty() ? "all" : scene) + ".png", draw_scene_map(samples, preds, ds));
   }
   spdlog::info("pictures of {}: {}", config.first, out);
 }

@@ -5,6 +5,7 @@
 // every GT frame). PNGs under <dir>/vis/<config>/.
 #include <cstdint>
 #include <string>
+#include <unordered_set>
 
 #include "flexmap/eval/drawing.h"
 #include "flexmap/eval/evaluator.h"
@@ -12,7 +13,10 @@
 
 namespace flexmap::eval {
 
-// gt_dir: the folder image paths of GT frames are relative to.
+// The keys of the frames whose predictions write_config_pictures draws (for evaluate_file's kept_frames).
+std::unordered_set<std::string> picture_frames(const ResultFile& gt, const NamedConfig& config, int64_t count);
+
+// gt_dir: the folder image paths of GT frames are relative to. `pred` needs the frames of picture_frames.
 void write_config_pictures(const std::string& dir, const ResultFile& gt, const ResultFile& pred,
                            const NamedConfig& config, int64_t count, const DrawSettings& ds, const std::string& gt_dir);
 

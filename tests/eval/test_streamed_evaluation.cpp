@@ -8,6 +8,7 @@
 #include <mutex>
 #include <random>
 #include <set>
+#include <unordered_set>
 
 #include <Eigen/Geometry>
 
@@ -84,6 +85,18 @@ void check_same_metrics(const EvalResult& a, const EvalResult& b) {
   }
 }
 
+// The mIoU settings evaluate() uses for these options.
+MiouSettings miou_settings_of(const EvalOptions& o) {
+  MiouSettings ms;
+  ms.height = o.canvas()[0];
+  ms.width = o.canvas()[1];
+  ms.range = o.miou_range();
+  ms.line_width = o.line_width();
+  ms.score_threshold = o.score_threshold();
+  ms.num_classes = static_cast<int>(o.classes().size());
+  return ms;
+}
+
 EvalOptions options(const std::string& miou, int64_t threads) {
   EvalOptions o;
   o.miou(miou);
@@ -103,6 +116,22 @@ TEST_CASE("predictions streamed from a file give the metrics of the in-memory ev
     CHECK(*expected.configs[1].map > 0.2);  // a real score, not a degenerate 0 or 1
     CHECK(*expected.configs[1].map < 0.95);
     CHECK(expected.configs[1].miou.has_value() == (miou == "on"));
+    if (miou == "on") {
+      // The per-sample accumulation gives the pixel counts of scene_miou over all samples at once.
+      for (size_t c = 0; c < kConfigs.size(); ++c) {
+        const auto samples = config_samples(gt, kConfigs[c]);
+        std::vector<std::vector<const ResultFrame*>> preds;
+        for (const auto& views : samples) {
+          preds.emplace_back();
+          for (const ResultFrame* g : views)
+            preds.back().push_back(&pred.frames[static_cast<size_t>(g - gt.frames.data())]);
+        }
+        const MiouResult direct = scene_miou(samples, preds, miou_settings_of(options(miou, 1)), 1);
+        CHECK(direct.intersection == expected.configs[c].miou->intersection);
+        CHECK(direct.union_px == expected.configs[c].miou->union_px);
+        CHECK(*direct.mean > 0.05);
+      }
+    }
     for (const int threads : {1, 2, 3}) {
       for (const size_t block : {size_t{512}, size_t{8} << 20}) {
         INFO("mIoU " << miou << ", threads " << threads << ", block " << block);
@@ -141,6 +170,15 @@ TEST_CASE("the kept predictions are the elements at or above the score threshold
   CHECK(testing::same_content(expected, kept, &why));
   INFO(why);
   CHECK(kept.source == dir + "/pred.json");
+  // Only the frames asked for (while mIoU on both configurations drops its copies as it goes).
+  const std::unordered_set<std::string> some = {"sample_3/CAM_FRONT", "sample_7/CAM_FRONT"};
+  ResultFile two;
+  const EvalResult r = evaluate_file(gt, dir + "/pred.json", kConfigs, options("on", 2), kRange, {}, &two, &some);
+  REQUIRE(two.frames.size() == 2);
+  CHECK(two.frames[0].sample == "sample_3");
+  CHECK(two.frames[1].sample == "sample_7");
+  CHECK(two.frames[1].elements.size() == expected.frames[7].elements.size());
+  check_same_metrics(evaluate(gt, pred, kConfigs, options("on", 1), kRange), r);
 }
 
 TEST_CASE("streamed evaluation errors name the file and the frame", "[eval][streamed]") {
