@@ -78,7 +78,7 @@ void make_frame(std::mt19937& rng, int64_t points, ResultFrame& g, ResultFrame& 
   for (int k = 0; k < 30; ++k) p.elements.push_back({k % 3, 0.5 * score(rng), random_line(rng, points)});
 }
 
-// Resident memory of this process (VmRSS) or its peak since the last reset_peak_rss (VmHWM), MiB.
+// Resident memory of this process (VmRSS) or its peak (VmHWM), MiB.
 double rss_mib(const char* field = "VmHWM:") {
   std::ifstream in("/proc/self/status");
   std::string line;
@@ -152,7 +152,6 @@ void write_val_files(const std::string& dir, int64_t samples, int64_t points, in
 int read_val_files(const std::string& dir, int threads, bool whole) {
   const std::string pred_path = dir + "/predictions.json", gt_path = dir + "/ground_truth.json";
   const double pred_mb = file_mb(pred_path), gt_mb = file_mb(gt_path);
-  const double touch = first_touch_s_per_gib();
   ReadOptions ro;
   ro.num_threads = threads;
   EvalOptions o;
@@ -197,6 +196,7 @@ int read_val_files(const std::string& dir, int threads, bool whole) {
   std::printf("mAP %.4f, write metrics %.2f s; read + evaluate + write: %.1f s\n", r.configs[0].map.value_or(-1),
               report_s, total_s);
   const double peak = rss_mib();
+  const double touch = first_touch_s_per_gib();  // after the peak is read: its 1 GiB would count
   std::printf("memory: %.0f MiB after the ground truth, peak %.0f MiB\n", rss_gt, peak);
   std::printf("machine: first touch of fresh memory %.2f s/GiB, i.e. about %.1f s of the total for the peak alone\n",
               touch, touch * peak / 1024.0);
