@@ -51,18 +51,6 @@ MatchSettings match_settings(const EvalOptions& options, const std::vector<doubl
   return s;
 }
 
-// The mIoU settings of the options.
-MiouSettings miou_settings(const EvalOptions& options, int num_classes) {
-  MiouSettings ms;
-  ms.height = options.canvas()[0];
-  ms.width = options.canvas()[1];
-  ms.range = options.miou_range();
-  ms.line_width = options.line_width();
-  ms.score_threshold = options.score_threshold();
-  ms.num_classes = num_classes;
-  return ms;
-}
-
 // Why a configuration's mIoU is not computed ("" when it is; eval.miou = on with frames lacking
 // "camera" is computed and fails there with an error naming the frame).
 std::string miou_note(const EvalOptions& options, const std::vector<std::vector<const ResultFrame*>>& samples) {
@@ -101,7 +89,7 @@ class PredictionMatcher final : public FrameConsumer {
         options_(options),
         bev_range_(bev_range),
         s_(match_settings(options, bev_range)),
-        miou_settings_(miou_settings(options, s_.num_classes)) {
+        miou_settings_(miou_settings(options)) {
     check_meta(gt.meta, gt.source, options, bev_range);
     std::set<std::string> streams;
     const size_t n = gt.frames.size();
@@ -357,6 +345,17 @@ class PredictionMatcher final : public FrameConsumer {
 };
 
 }  // namespace
+
+MiouSettings miou_settings(const EvalOptions& options) {
+  MiouSettings ms;
+  ms.height = options.canvas()[0];
+  ms.width = options.canvas()[1];
+  ms.range = options.miou_range();
+  ms.line_width = options.line_width();
+  ms.score_threshold = options.score_threshold();
+  ms.num_classes = static_cast<int>(options.classes().size());
+  return ms;
+}
 
 EvalResult evaluate(const ResultFile& gt, const ResultFile& pred, const std::vector<NamedConfig>& configs,
                     const EvalOptions& options, const std::vector<double>& bev_range) {

@@ -113,6 +113,9 @@ EvalResult evaluate_file(const ResultFile& ground_truth, const std::string& pred
                          const std::vector<double>& bev_range, const ReadOptions& read = {}, ResultFile* kept = nullptr,
                          const std::unordered_set<std::string>* kept_frames = nullptr);
 
+// The mIoU settings of the options (canvas, miou_range, line_width, score_threshold, classes).
+MiouSettings miou_settings(const EvalOptions& options);
+
 // The samples of a configuration in ground-truth file order, each with one GT frame per stream
 // (in stream order). Throws when a stream has no frame at all or a sample lacks one of the streams.
 std::vector<std::vector<const ResultFrame*>> config_samples(const ResultFile& ground_truth, const NamedConfig& config);

@@ -85,18 +85,6 @@ void check_same_metrics(const EvalResult& a, const EvalResult& b) {
   }
 }
 
-// The mIoU settings evaluate() uses for these options.
-MiouSettings miou_settings_of(const EvalOptions& o) {
-  MiouSettings ms;
-  ms.height = o.canvas()[0];
-  ms.width = o.canvas()[1];
-  ms.range = o.miou_range();
-  ms.line_width = o.line_width();
-  ms.score_threshold = o.score_threshold();
-  ms.num_classes = static_cast<int>(o.classes().size());
-  return ms;
-}
-
 EvalOptions options(const std::string& miou, int64_t threads) {
   EvalOptions o;
   o.miou(miou);
@@ -126,7 +114,7 @@ TEST_CASE("predictions streamed from a file give the metrics of the in-memory ev
           for (const ResultFrame* g : views)
             preds.back().push_back(&pred.frames[static_cast<size_t>(g - gt.frames.data())]);
         }
-        const MiouResult direct = scene_miou(samples, preds, miou_settings_of(options(miou, 1)), 1);
+        const MiouResult direct = scene_miou(samples, preds, miou_settings(options(miou, 1)), 1);
         CHECK(direct.intersection == expected.configs[c].miou->intersection);
         CHECK(direct.union_px == expected.configs[c].miou->union_px);
         CHECK(*direct.mean > 0.05);
