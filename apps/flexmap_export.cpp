@@ -1,14 +1,120 @@
-// flexmap_export: Export a trained FlexMap model as TorchScript.
+// flexmap_export: a trained FlexMap as one TorchScript file (docs/deployment.md).
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include <spdlog/spdlog.h>
+
 #include "flexmap/app/app.h"
+#include "flexmap/core/error.h"
+#include "flexmap/core/state_dict.h"
+#include "flexmap/export/export_model.h"
+#include "flexmap/model/flexmap.h"
+#include "flexmap/train/checkpoint.h"
+
+namespace {
+
+using namespace flexmap;
+
+// A positive integer of option `name`.
+int64_t positive(const std::string& text, const std::string& name) {
+  try {
+    size_t pos = 0;
+    const long long n = std::stoll(text, &pos);
+    if (pos == text.size() && n >= 1) return n;
+  } catch (const std::exception&) {
+  }
+  throw usage_error("--" + name + ": expected a positive integer, got '" + text + "'");
+}
+
+std::vector<int64_t> positive_list(const std::string& text, const std::string& name) {
+  std::vector<int64_t> out;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) out.push_back(positive(item, name));
+  if (out.empty()) throw usage_error("--" + name + ": empty list");
+  return out;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+int run_export(AppContext& ctx) {
+  const ExperimentOptions& opts = ctx.config->options;
+  const auto& cli = ctx.cli;
+  const auto checkpoint = cli.value("checkpoint");
+  if (!checkpoint) throw usage_error("give --checkpoint (a checkpoint folder or model.pt; see flexmap_export --help)");
+  if (cli.value("camera-config") && cli.value("views")) {
+    throw usage_error("--camera-config and --views are exclusive (see flexmap_export --help)");
+  }
+  export_::ExportSettings s;
+  std::vector<int64_t> views;
+  if (const auto v = cli.value("views")) {
+    views = positive_list(*v, "views");
+  } else {
+    const std::string name = cli.value("camera-config").value_or(opts.export_options().camera_config());
+    const auto it = opts.data().camera_configs().find(name);
+    if (it == opts.data().camera_configs().end()) {
+      throw usage_error("--camera-config: '" + name + "' is not defined under data.camera_configs");
+    }
+    views = {static_cast<int64_t>(it->second.size())};
+  }
+  std::vector<int64_t> frames = {opts.export_options().num_frames()};
+  if (const auto f = cli.value("frames")) frames = positive_list(*f, "frames");
+  s.targets.clear();
+  for (const int64_t v : views) {
+    for (const int64_t t : frames) s.targets.push_back({v, t});
+  }
+  s.height = opts.data().image_size()[0];
+  s.width = opts.data().image_size()[1];
+  if (const auto image = cli.value("image")) {
+    const size_t x = image->find('x');
+    if (x == std::string::npos) throw usage_error("--image: expected HxW, got '" + *image + "'");
+    s.height = positive(image->substr(0, x), "image");
+    s.width = positive(image->substr(x + 1), "image");
+  }
+  s.top_k = opts.eval().top_k();
+  s.bev_range = opts.data().gt().bev_range();
+  s.classes = opts.eval().classes();
+  s.config_text = slurp(ctx.work_dir + "/config.yaml");
+  s.checkpoint = *checkpoint;
+  const std::string out = cli.value("output").value_or(ctx.work_dir + "/" + opts.export_options().output());
+
+  model::FlexMap net(opts.model());
+  net->to(torch::Device(opts.run().device()));
+  const std::string file = train::model_file(*checkpoint);
+  LoadOptions lo;
+  lo.strict = true;
+  load_state_dict(*net, file, lo);
+  spdlog::info("model weights from {}", file);
+  for (const auto& t : s.targets) {
+    spdlog::info("tracing {}: images [1, {}, 3, {}, {}] (V={}, T={})", t.method(), t.views * t.frames, s.height,
+                 s.width, t.views, t.frames);
+  }
+  torch::jit::Module module = export_::export_model(net, s);
+  export_::save_export(module, export_::export_metadata(net, s), out);
+  spdlog::info("exported model: {} (checked against the eager model to 1e-4)", out);
+  std::printf("exported model: %s\n", out.c_str());
+  return 0;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   flexmap::AppSpec spec{"flexmap_export",
-                        "Export a trained FlexMap model as TorchScript.",
+                        "Export a trained FlexMap model as one TorchScript file (docs/deployment.md).",
                         /*uses_config=*/true,
                         {}};
-  spec.options = {{"checkpoint", "FILE", "model checkpoint to export", false},
-                  {"output", "FILE", "output file (default: export.output in the work dir)", false},
-                  {"camera-config", "NAME",
-                   "camera configuration of the traced example input (default: export.camera_config)", false}};
-  return flexmap::run_unavailable_app(spec, argc, argv, "TorchScript export");
+  spec.options = {
+      {"checkpoint", "PATH", "checkpoint folder or model.pt to export", false},
+      {"output", "FILE", "output file (default: export.output in the work dir)", false},
+      {"camera-config", "NAME", "export for this configuration's number of views (default: export.camera_config)",
+       false},
+      {"views", "LIST", "numbers of views to export, comma separated (instead of --camera-config)", false},
+      {"frames", "LIST", "numbers of frames T to export, comma separated (default: export.num_frames)", false},
+      {"image", "HxW", "model input size (default: data.image_size)", false}};
+  return flexmap::run_app(spec, argc, argv, run_export);
 }

@@ -8,24 +8,34 @@
 
 namespace flexmap::inference {
 
+TopK decode_top_k(const torch::Tensor& logits, const torch::Tensor& points, int64_t top_k,
+                  const std::vector<double>& bev_range) {
+  const int64_t v = logits.size(0), n = logits.size(1), c = logits.size(2), p = points.size(2);
+  const auto scores = logits.to(torch::kFloat32).sigmoid().reshape({v, n * c});  // [V, N*C]
+  const int64_t k = std::min<int64_t>(top_k, n * c);
+  const auto top = scores.topk(k, /*dim=*/1);
+  const auto indices = std::get<1>(top);                                                // [V, K] into N*C
+  const auto query = indices.div(c, /*rounding_mode=*/"floor");                         // [V, K]
+  const auto picked = points.gather(1, query.view({v, k, 1, 1}).expand({v, k, p, 2}));  // [V, K, P, 2]
+  const auto origin = torch::tensor({bev_range[0], bev_range[1]}, picked.options());
+  const auto extent = torch::tensor({bev_range[2] - bev_range[0], bev_range[3] - bev_range[1]}, picked.options());
+  return {std::get<0>(top), indices.remainder(c), picked * extent + origin};
+}
+
 std::vector<eval::ResultElement> decode_view(const torch::Tensor& logits, const torch::Tensor& points, int64_t top_k,
                                              const std::vector<double>& bev_range) {
-  const int64_t n = logits.size(0), c = logits.size(1);
-  const auto scores = logits.detach().to(torch::kCPU, torch::kFloat32).sigmoid().reshape({-1});  // [N*C]
-  const int64_t k = std::min<int64_t>(top_k, n * c);
-  const auto top = scores.topk(k);
-  const auto values = std::get<0>(top), indices = std::get<1>(top);
-  const auto pts = points.detach().to(torch::kCPU, torch::kFloat64).contiguous();  // [N, P, 2]
-  const auto acc = pts.accessor<double, 3>();
-  const double x0 = bev_range[0], y0 = bev_range[1], dx = bev_range[2] - bev_range[0], dy = bev_range[3] - bev_range[1];
+  const TopK d = decode_top_k(logits.detach().to(torch::kCPU).unsqueeze(0),
+                              points.detach().to(torch::kCPU, torch::kFloat64).unsqueeze(0), top_k, bev_range);
+  const auto scores = d.scores[0].contiguous(), labels = d.labels[0].contiguous(), pts = d.points[0].contiguous();
+  const auto s = scores.accessor<float, 1>();
+  const auto l = labels.accessor<int64_t, 1>();
+  const auto q = pts.accessor<double, 3>();
   std::vector<eval::ResultElement> out;
-  for (int64_t i = 0; i < k; ++i) {
-    const int64_t flat = indices[i].item<int64_t>();
-    const int64_t q = flat / c;
+  for (int64_t i = 0; i < scores.size(0); ++i) {
     eval::ResultElement e;
-    e.cls = static_cast<int>(flat % c);
-    e.score = values[i].item<double>();
-    for (int64_t p = 0; p < pts.size(1); ++p) e.points.emplace_back(x0 + acc[q][p][0] * dx, y0 + acc[q][p][1] * dy);
+    e.cls = static_cast<int>(l[i]);
+    e.score = s[i];
+    for (int64_t j = 0; j < pts.size(1); ++j) e.points.emplace_back(q[i][j][0], q[i][j][1]);
     out.push_back(std::move(e));
   }
   return out;

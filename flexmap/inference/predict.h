@@ -30,6 +30,16 @@ struct PredictionSet {
   eval::ResultFile predictions, ground_truth;
 };
 
+// The top_k (query, class) pairs of each view by sigmoid score (MapTR's decoding), in ATen ops only
+// (the exported model runs the same code, flexmap/export):
+// logits [V, N, C], points [V, N, P, 2] in [0, 1] -> scores [V, K] (float32), labels [V, K] (int64),
+// points [V, K, P, 2] in metres of the view frame (the dtype of `points`), K = min(top_k, N * C).
+struct TopK {
+  torch::Tensor scores, labels, points;
+};
+TopK decode_top_k(const torch::Tensor& logits, const torch::Tensor& points, int64_t top_k,
+                  const std::vector<double>& bev_range);
+
 // logits [N, C], points [N, P, 2] in [0, 1] of one view -> top_k elements (metres, view frame).
 std::vector<eval::ResultElement> decode_view(const torch::Tensor& logits, const torch::Tensor& points, int64_t top_k,
                                              const std::vector<double>& bev_range);

@@ -60,7 +60,7 @@ torch::Tensor SelfAttentionImpl::forward(const torch::Tensor& x) {
   torch::Tensor y;  // [BS, Q, C]
   // The per-head core pays a few small ops per (sequence, head): worth it for long sequences only
   // (full N*P attention), not for the many short ones of the decoupled variant.
-  if (!torch::GradMode::is_enabled() && qkv.is_cpu() && n >= 256) {
+  if (vggt::inplace_ok() && qkv.is_cpu() && n >= 256) {
     const auto parts = qkv.view({bs, n, 3, h, d});  // strided [BS, Q, M, d] views of q, k, v
     auto out = torch::empty({bs, n, h, d}, qkv.options());
     vggt::multi_head_attention_into(parts.select(2, 0), parts.select(2, 1), parts.select(2, 2), out, int64_t{4} << 20);

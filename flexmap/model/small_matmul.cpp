@@ -6,6 +6,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/core/threading/parallel_chunks.h"
+#include "flexmap/model/tracing.h"
 
 namespace flexmap::model {
 namespace {
@@ -84,7 +85,7 @@ torch::Tensor small_matmul(const torch::Tensor& a, const torch::Tensor& b) {
                                             " (equal leading dims, [..., n, k] @ [..., k, m])");
   }
   const int64_t n = a.size(-2), k = a.size(-1), m = b.size(-1);
-  const bool eigen = a.is_cpu() && b.is_cpu() && a.scalar_type() == b.scalar_type() &&
+  const bool eigen = !tracing() && a.is_cpu() && b.is_cpu() && a.scalar_type() == b.scalar_type() &&
                      (a.scalar_type() == torch::kFloat32 || a.scalar_type() == torch::kFloat64) &&
                      n * k * m <= kSmallMatmulMaxWork && a.numel() > 0 && b.numel() > 0;
   if (!eigen) return torch::matmul(a, b);

@@ -18,7 +18,8 @@ constexpr int64_t kSmallMatmulMaxWork = 64 * 64 * 16;
 
 // a [..., n, k] @ b [..., k, m] -> [..., n, m] (contiguous), differentiable in a and b. The leading
 // dims must be equal (no broadcasting). CPU float / double with n * k * m <= kSmallMatmulMaxWork
-// run the Eigen kernel; anything else (CUDA, other dtypes, larger matrices) is torch::matmul.
+// run the Eigen kernel; anything else (CUDA, other dtypes, larger matrices, a TorchScript trace) is
+// torch::matmul.
 torch::Tensor small_matmul(const torch::Tensor& a, const torch::Tensor& b);
 
 }  // namespace flexmap::model

@@ -120,12 +120,15 @@ TEST_CASE("check-config validates and writes the resolved config and log", "[app
   CHECK(std::filesystem::exists(wd + "/log.txt"));
 }
 
-TEST_CASE("capabilities that have not landed say so and exit 1", "[apps]") {
-  const std::string wd = flexmap::testing::temp_dir("app_na");
-  const auto r = run("flexmap_export", "--config configs/smoke.yaml --work-dir " + wd);
+TEST_CASE("flexmap_export without a checkpoint or with a bad option is a usage error", "[apps]") {
+  const std::string wd = flexmap::testing::temp_dir("app_export_usage");
+  auto r = run("flexmap_export", "--config configs/smoke.yaml --work-dir " + wd);
   INFO(r.output);
-  CHECK(r.code == 1);
-  CHECK_THAT(last_line(r.output), Catch::Contains("is not available yet"));
+  CHECK(r.code == 2);
+  CHECK_THAT(last_line(r.output), Catch::Contains("--checkpoint"));
+  r = run("flexmap_export", "--config configs/smoke.yaml --checkpoint x.pt --views 0 --work-dir " + wd);
+  CHECK(r.code == 2);
+  CHECK_THAT(last_line(r.output), Catch::Contains("--views: expected a positive integer, got '0'"));
 }
 
 TEST_CASE("a missing checkpoint is a runtime error naming the file", "[apps]") {

@@ -6,13 +6,16 @@
 
 #include <torch/torch.h>
 
+#include "flexmap/model/tracing.h"
+
 namespace flexmap::model::vggt {
 
 // x [..., in] -> [..., out] as one addmm on the flattened tokens (x made contiguous).
 torch::Tensor linear_tokens(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias);
 
-// True when the forward may reuse its own temporaries in place (no autograd graph is recorded).
-inline bool inplace_ok() { return !torch::GradMode::is_enabled(); }
+// True when the forward may reuse its own temporaries in place and take the CPU fast paths: no
+// autograd graph is recorded and no TorchScript trace (model/tracing.h).
+inline bool inplace_ok() { return !torch::GradMode::is_enabled() && !tracing(); }
 
 // nn.Linear's keys and numerics without its default initialisation pass (which alone takes
 // seconds for VGGT-1B): weights ~ truncated normal(std 0.02), bias 0, or uninitialised under
