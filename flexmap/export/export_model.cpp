@@ -213,6 +213,9 @@ LoadedExport load_export(const std::string& path, const torch::Device& device) {
   LoadedExport out;
   try {
     out.module = torch::jit::load(path, device, extra);
+  } catch (const c10::Error& e) {
+    const std::string what = e.what_without_backtrace();
+    throw input_error(path, "cannot load the TorchScript model: " + what.substr(0, what.find('\n')));
   } catch (const std::exception& e) {
     throw input_error(path, std::string("cannot load the TorchScript model: ") + e.what());
   }

@@ -6,5 +6,5 @@ flexmap_area(inference TORCH
     predict.cpp
     model_evaluation.cpp
   DEPS
-    flexmap_core flexmap_data flexmap_model flexmap_evaluation opencv_core
+    flexmap_core flexmap_data flexmap_model flexmap_evaluation opencv_core opencv_imgproc opencv_imgcodecs
 )

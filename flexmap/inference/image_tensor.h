@@ -11,4 +11,10 @@ namespace flexmap::inference {
 // `context`.
 void copy_image(const cv::Mat& image, torch::Tensor out, const std::string& context);
 
+// An image file of any size as CV_8UC3 RGB [height, width]: decoded (JPEG, PNG, ...) and resized
+// to the model input size as the dataset readers do (area averaging when shrinking, bilinear when
+// enlarging; the aspect ratio is not kept, as camera images are resized in training). A file that
+// cannot be read or decoded is an input error naming it.
+cv::Mat read_image(const std::string& path, int64_t height, int64_t width);
+
 }  // namespace flexmap::inference

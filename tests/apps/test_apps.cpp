@@ -3,6 +3,8 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -46,7 +48,7 @@ std::string last_line(const std::string& text) {
 std::vector<std::pair<std::string, Result>> run_config_apps(const std::string& extra, const std::string& tag) {
   const std::string wd = flexmap::testing::temp_dir(tag);
   std::vector<std::pair<std::string, Result>> results;
-  for (const char* app : {"flexmap_train", "flexmap_eval", "flexmap_export"}) {
+  for (const char* app : {"flexmap_train", "flexmap_eval", "flexmap_export", "flexmap_infer"}) {
     results.emplace_back(app, run(app, "--config configs/smoke.yaml " + extra + " --work-dir " + wd));
   }
   return results;
@@ -98,7 +100,8 @@ TEST_CASE("config and usage errors exit 2 with one line", "[apps]") {
 }
 
 TEST_CASE("help prints the options and exits 0", "[apps]") {
-  for (const char* app : {"flexmap_env", "flexmap_train", "flexmap_eval", "flexmap_export", "flexmap_synth"}) {
+  for (const char* app :
+       {"flexmap_env", "flexmap_train", "flexmap_eval", "flexmap_export", "flexmap_infer", "flexmap_synth"}) {
     const auto r = run(app, "--help");
     INFO(app);
     CHECK(r.code == 0);
@@ -129,6 +132,21 @@ TEST_CASE("flexmap_export without a checkpoint or with a bad option is a usage e
   r = run("flexmap_export", "--config configs/smoke.yaml --checkpoint x.pt --views 0 --work-dir " + wd);
   CHECK(r.code == 2);
   CHECK_THAT(last_line(r.output), Catch::Contains("--views: expected a positive integer, got '0'"));
+}
+
+TEST_CASE("flexmap_infer checks its inputs", "[apps]") {
+  const std::string wd = flexmap::testing::temp_dir("app_infer_usage");
+  auto r = run("flexmap_infer", "--config configs/smoke.yaml --work-dir " + wd);
+  CHECK(r.code == 2);
+  CHECK_THAT(last_line(r.output), Catch::Contains("--model"));
+  r = run("flexmap_infer", "--config configs/smoke.yaml --model m.pt --images a.png --samples 2 --work-dir " + wd);
+  CHECK(r.code == 2);
+  CHECK_THAT(last_line(r.output), Catch::Contains("exactly one of --images and --samples"));
+  std::ofstream(wd + "/junk.pt") << "junk";
+  r = run("flexmap_infer", "--config configs/smoke.yaml --model " + wd + "/junk.pt --samples 1 --work-dir " + wd);
+  INFO(r.output);
+  CHECK(r.code == 1);  // a bad input file, not a usage error
+  CHECK_THAT(last_line(r.output), Catch::Contains(wd + "/junk.pt") && Catch::Contains("neither a FlexMap export"));
 }
 
 TEST_CASE("a missing checkpoint is a runtime error naming the file", "[apps]") {
@@ -172,6 +190,43 @@ TEST_CASE("the main job path trains, checkpoints, evaluates and plots in a short
     return nlohmann::json::parse(in);
   };
   CHECK(read(wd + "/eval_a/metrics.json")["configs"] == read(wd + "/eval/iter_4/metrics.json")["configs"]);
+
+  // Export and deployment runner: the exported model and the checkpoint give the same predictions.
+  const auto x = run("flexmap_export", "--config configs/smoke.yaml --checkpoint " + wd +
+                                           "/checkpoints/iter_4 --work-dir " + wd + "/export");
+  INFO(x.output);
+  REQUIRE(x.code == 0);
+  const std::string exported = wd + "/export/model.torchscript.pt";
+  REQUIRE(std::filesystem::exists(exported));
+  for (const std::string& m : {exported, wd + "/checkpoints/iter_4"}) {
+    const auto i =
+        run("flexmap_infer", "--config configs/smoke.yaml --model " + m + " --samples 2 --out " + wd +
+                                 (m == exported ? "/infer_exported" : "/infer_eager") + " --work-dir " + wd + "/infer");
+    INFO(i.output);
+    REQUIRE(i.code == 0);
+  }
+  CHECK(std::filesystem::exists(wd + "/infer_exported/synth-0-val-0_CAM_FRONT_cam.png"));
+  CHECK(std::filesystem::exists(wd + "/infer_exported/synth-0-val-0_CAM_BACK_bev.png"));
+  const auto a = read(wd + "/infer_exported/predictions.json")["frames"];
+  const auto b = read(wd + "/infer_eager/predictions.json")["frames"];
+  REQUIRE(a.size() == 12);  // 2 samples x 6 views
+  REQUIRE(b.size() == a.size());
+  double worst = 0;
+  for (size_t f = 0; f < a.size(); ++f) {
+    REQUIRE(a[f]["elements"].size() == b[f]["elements"].size());
+    for (size_t e = 0; e < a[f]["elements"].size(); ++e) {
+      const auto& p = a[f]["elements"][e];
+      const auto& q = b[f]["elements"][e];
+      CHECK(p["class"] == q["class"]);
+      worst = std::max(worst, std::abs(p["score"].get<double>() - q["score"].get<double>()));
+      for (size_t k = 0; k < p["points"].size(); ++k) {
+        for (size_t c = 0; c < 2; ++c) {
+          worst = std::max(worst, std::abs(p["points"][k][c].get<double>() - q["points"][k][c].get<double>()));
+        }
+      }
+    }
+  }
+  CHECK(worst < 1e-4);
 }
 
 TEST_CASE("flexmap_eval without an input is a usage error", "[apps]") {
