@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include <torch/cuda.h>
+
 #include "flexmap/core/error.h"
 
 namespace flexmap::model {
@@ -9,7 +11,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double seconds_since(Clock::time_point& start) {
+// Seconds since `start` (then reset to now). On CUDA the stream is synchronised first, so that a
+// stage's time is its kernels' and not only their launch.
+double seconds_since(Clock::time_point& start, const torch::Device& device) {
+  if (device.is_cuda()) torch::cuda::synchronize(device.index());
   const auto now = Clock::now();
   const double s = std::chrono::duration<double>(now - start).count();
   start = now;
@@ -63,17 +68,18 @@ FlexMapOutput FlexMapImpl::forward(const torch::Tensor& images, const torch::Ten
 FlexMapOutput FlexMapImpl::forward_timed(const torch::Tensor& images, const torch::Tensor& stream_ids,
                                          const torch::Tensor& time_ids, StageTimes* times) {
   check_inputs(images, stream_ids, time_ids, options.geometry().patch_size());
+  if (times && images.is_cuda()) torch::cuda::synchronize(images.device().index());
   auto clock = Clock::now();
   const auto tokens = aggregator(images);  // options.geometry.out_layers, each [B, S, P, 2C0]
-  if (times) times->geometry += seconds_since(clock);
+  if (times) times->geometry += seconds_since(clock, images.device());
   auto features = fusion(tokens.layers, tokens.patch_start_idx, images.size(3), images.size(4));  // [B, S, C, H', W']
-  if (times) times->fusion += seconds_since(clock);
+  if (times) times->fusion += seconds_since(clock, images.device());
   if (enhancer) {
     features = enhancer(features, stream_ids.to(features.device()), time_ids.to(features.device()));
-    if (times) times->enhancer += seconds_since(clock);
+    if (times) times->enhancer += seconds_since(clock, images.device());
   }
   auto decoded = decoder(features, tokens.camera_tokens);  // camera tokens [B, S, 2C0]
-  if (times) times->decoder += seconds_since(clock);
+  if (times) times->decoder += seconds_since(clock, images.device());
   torch::Tensor pv_seg;
   if (aux_pv_seg && is_training()) {
     const auto f = features.flatten(0, 1);  // [B*S, C, H', W']

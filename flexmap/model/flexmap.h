@@ -36,7 +36,8 @@ class FlexMapImpl : public torch::nn::Module {
   // images [B, S, 3, H, W] in [0, 1] (H, W multiples of 14), stream_ids [S] and time_ids [S]
   // (int64; (nu, tau) must form a full V x T grid) -> per-layer logits and points.
   FlexMapOutput forward(const torch::Tensor& images, const torch::Tensor& stream_ids, const torch::Tensor& time_ids);
-  // The same, adding each stage's wall time to `times` (stages are timed back to back).
+  // The same, adding each stage's wall time to `times` (stages are timed back to back; on CUDA the
+  // device is synchronised at each stage boundary, which costs a little overlap).
   FlexMapOutput forward_timed(const torch::Tensor& images, const torch::Tensor& stream_ids,
                               const torch::Tensor& time_ids, StageTimes* times);
 

@@ -177,7 +177,7 @@ TEST_CASE("Python's torch.jit.load runs the export (when python3 with torch is i
   // $FLEXMAP_PYTHON, else the first of python3 on the PATH and Debian's /usr/bin/python3 that has torch.
   std::string python;
   const char* env = std::getenv("FLEXMAP_PYTHON");
-  for (const std::string candidate :
+  for (const std::string& candidate :
        {std::string(env ? env : ""), std::string("python3"), std::string("/usr/bin/python3")}) {
     if (!candidate.empty() && python.empty() && capture(candidate + " -c 'import torch'").second == 0)
       python = candidate;

@@ -1,0 +1,199 @@
+// flexmap_bench: inference speed of FlexMap per camera configuration (docs/deployment.md).
+// Per preset (tiny, paper: random weights), device (CPU; CUDA with bf16 autocast when present) and
+// configuration (V views, T frames): one warm-up forward, then `repeats` timed ones of the whole
+// inference path (model + top-k decoding; images already on the device, no data loading), the
+// device synchronised before the clock stops. Prints a table and one JSON line per configuration
+// (frames/s = model calls per second, each giving the V views' maps of the latest frame), with
+// the share of each stage (geometry, fusion, enhancer, decoder) and the peak memory. --model
+// benchmarks an exported file instead (its own configurations only).
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include <torch/cuda.h>
+
+#include "flexmap/app/app.h"
+#include "flexmap/app/experiment_config.h"
+#include "flexmap/core/error.h"
+#include "flexmap/export/inference_model.h"
+#include "flexmap/inference/predict.h"
+#include "flexmap/model/flexmap.h"
+#include "flexmap/train/autocast.h"
+
+namespace {
+
+using namespace flexmap;
+using Clock = std::chrono::steady_clock;
+
+std::vector<std::string> split(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+std::vector<int64_t> positive_list(const std::string& text, const std::string& name) {
+  std::vector<int64_t> out;
+  for (const std::string& item : split(text)) {
+    try {
+      size_t pos = 0;
+      const long long n = std::stoll(item, &pos);
+      if (pos == item.size() && n >= 1) {
+        out.push_back(n);
+        continue;
+      }
+    } catch (const std::exception&) {
+    }
+    throw usage_error("--" + name + ": expected positive integers, got '" + item + "'");
+  }
+  if (out.empty()) throw usage_error("--" + name + ": empty list");
+  return out;
+}
+
+// Peak resident memory since the last reset (VmHWM), MiB; reset_peak() starts a new period.
+double peak_rss_mib() {
+  std::ifstream in("/proc/self/status");
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+  }
+  return -1;
+}
+void reset_peak() { std::ofstream("/proc/self/clear_refs") << "5"; }
+
+void sync(const torch::Device& d) {
+  if (d.is_cuda()) torch::cuda::synchronize(d.index());
+}
+
+struct Row {
+  std::string preset, device;
+  int64_t views = 0, frames = 0;
+  double best_s = 0, mean_s = 0;
+  model::StageTimes stages;  // of the best run (eager only)
+  double peak_mib = 0;
+};
+
+void print_row(const Row& r, bool exported) {
+  const double fps = 1.0 / r.best_s;
+  const double total = std::max(1e-12, r.stages.total());
+  if (exported) {
+    std::printf("%-6s %-5s %3lld %3lld | %9.4f %9.4f | %8.2f | %28s | %8.0f\n", r.preset.c_str(), r.device.c_str(),
+                static_cast<long long>(r.views), static_cast<long long>(r.frames), r.best_s, r.mean_s, fps,
+                "(one traced graph)", r.peak_mib);
+  } else {
+    std::printf("%-6s %-5s %3lld %3lld | %9.4f %9.4f | %8.2f | %5.1f%% %5.1f%% %5.1f%% %5.1f%% | %8.0f\n",
+                r.preset.c_str(), r.device.c_str(), static_cast<long long>(r.views), static_cast<long long>(r.frames),
+                r.best_s, r.mean_s, fps, 100 * r.stages.geometry / total, 100 * r.stages.fusion / total,
+                100 * r.stages.enhancer / total, 100 * r.stages.decoder / total, r.peak_mib);
+  }
+  std::printf(
+      "{\"preset\": \"%s\", \"device\": \"%s\", \"views\": %lld, \"frames\": %lld, \"best_s\": %.5f, \"mean_s\": %.5f, "
+      "\"frames_per_s\": %.3f, \"geometry_s\": %.5f, \"fusion_s\": %.5f, \"enhancer_s\": %.5f, \"decoder_s\": %.5f, "
+      "\"peak_mib\": %.0f}\n",
+      r.preset.c_str(), r.device.c_str(), static_cast<long long>(r.views), static_cast<long long>(r.frames), r.best_s,
+      r.mean_s, fps, r.stages.geometry, r.stages.fusion, r.stages.enhancer, r.stages.decoder, r.peak_mib);
+  std::fflush(stdout);
+}
+
+int run_bench(AppContext& ctx) {
+  const auto& cli = ctx.cli;
+  const auto presets = split(cli.value("preset").value_or("tiny,paper"));
+  const auto views = positive_list(cli.value("views").value_or("1,2,6"), "views");
+  const auto frames = positive_list(cli.value("frames").value_or("1,3"), "frames");
+  const int64_t repeats = positive_list(cli.value("repeats").value_or("3"), "repeats").front();
+  std::vector<std::string> devices = {"cpu"};
+  if (torch::cuda::is_available()) devices.push_back("cuda");
+  if (const auto d = cli.value("devices")) devices = split(*d);
+  const auto model_path = cli.value("model");
+
+  std::printf("%-6s %-5s %3s %3s | %9s %9s | %8s | %6s %6s %6s %6s | %8s\n", "preset", "dev", "V", "T", "best s",
+              "mean s", "frames/s", "geom", "fusion", "enh", "dec", "peak MiB");
+  for (const std::string& preset : model_path ? std::vector<std::string>{"export"} : presets) {
+    if (preset != "tiny" && preset != "paper" && preset != "export") {
+      throw usage_error("--preset: expected tiny and/or paper, got '" + preset + "'");
+    }
+    const bool paper = preset == "paper";
+    auto config = load_experiment_config(
+                      paper ? "configs/_base_/model/flexmap_paper.yaml" : "configs/_base_/model/flexmap_tiny.yaml",
+                      {"run.name=bench"})
+                      .options;
+    export_::ExportSettings settings;
+    settings.height = paper ? 294 : 112;
+    settings.width = paper ? 518 : 196;
+    for (const std::string& dev : devices) {
+      const torch::Device device(dev);
+      if (device.is_cuda() && !torch::cuda::is_available()) throw usage_error("--devices: no CUDA device here");
+      std::optional<export_::InferenceModel> exported;
+      model::FlexMap net{nullptr};
+      if (model_path) {
+        exported = export_::InferenceModel::open(*model_path, config.model(), settings, device);
+        settings = exported->settings();
+      } else {
+        torch::manual_seed(0);
+        net = model::FlexMap(config.model());
+        net->to(device);
+        net->eval();
+      }
+      std::vector<export_::ExportTarget> targets;
+      for (const int64_t t : frames) {
+        for (const int64_t v : views) targets.push_back({v, t});
+      }
+      if (model_path) targets = settings.targets;
+      for (const export_::ExportTarget& target : targets) {
+        const auto images = torch::rand({1, target.views * target.frames, 3, settings.height, settings.width},
+                                        torch::TensorOptions().device(device));
+        const auto ids = model::time_major_ids(target.views, target.frames);
+        const auto stream_ids = ids.stream_ids.to(device), time_ids = ids.time_ids.to(device);
+        reset_peak();
+        Row row{preset, dev, target.views, target.frames, 1e30, 0, {}, 0};
+        for (int64_t r = 0; r <= repeats; ++r) {  // r = 0 warms up
+          torch::NoGradGuard no_grad;
+          const train::CudaBf16Autocast bf16(device.is_cuda());
+          model::StageTimes st;
+          sync(device);
+          const auto t0 = Clock::now();
+          if (exported) {
+            exported->run(images, target);
+          } else {
+            const auto out = net->forward_timed(images, stream_ids, time_ids, &st);
+            const int64_t last = out.logits.size(0) - 1, v = target.views, s0 = (target.frames - 1) * v;
+            inference::decode_top_k(out.logits[last][0].narrow(0, s0, v),
+                                    out.points[last][0].narrow(0, s0, v).to(torch::kFloat32), settings.top_k,
+                                    settings.bev_range);
+          }
+          sync(device);
+          const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+          if (r == 0) continue;
+          row.mean_s += s / static_cast<double>(repeats);
+          if (s < row.best_s) {
+            row.best_s = s;
+            row.stages = st;
+          }
+        }
+        row.peak_mib = device.is_cuda() ? -1 : peak_rss_mib();
+        print_row(row, exported.has_value());
+      }
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  flexmap::AppSpec spec{"flexmap_bench",
+                        "Inference speed per camera configuration (frames/s, stage shares, peak memory; JSON lines).",
+                        /*uses_config=*/false,
+                        {}};
+  spec.options = {{"preset", "LIST", "tiny and/or paper (random weights; default tiny,paper)", false},
+                  {"views", "LIST", "numbers of views (default 1,2,6)", false},
+                  {"frames", "LIST", "numbers of frames T (default 1,3)", false},
+                  {"devices", "LIST", "cpu and/or cuda (default: cpu, and cuda when present)", false},
+                  {"repeats", "N", "timed runs after one warm-up (default 3)", false},
+                  {"model", "FILE", "benchmark an exported model instead (its configurations)", false}};
+  return flexmap::run_app(spec, argc, argv, run_bench);
+}
