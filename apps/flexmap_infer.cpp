@@ -115,7 +115,7 @@ int run_infer(AppContext& ctx) {
   const export_::ExportSettings& s = model.settings();
   spdlog::info("{} model {}: V={} T={}, input {}x{}", model.exported() ? "exported" : "eager", *model_path,
                target.views, target.frames, s.height, s.width);
-  const std::string out_dir = cli.value("out").value_or(ctx.work_dir + "/infer");
+  const std::string out_dir = cli.value("out").value_or(ctx.work_dir);
 
   Outputs o;
   for (auto* f : {&o.predictions, &o.ground_truth}) {
@@ -208,6 +208,6 @@ int main(int argc, char** argv) {
       {"camera-config", "NAME", "the views (default: export.camera_config)", false},
       {"views", "N", "with --images: N views named view0.. (instead of --camera-config)", false},
       {"frames", "T", "frames per view (default: export.num_frames)", false},
-      {"out", "DIR", "output folder (default: <work dir>/infer)", false}};
+      {"out", "DIR", "output folder (default: the work dir)", false}};
   return flexmap::run_app(spec, argc, argv, run_infer);
 }

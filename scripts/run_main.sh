@@ -21,7 +21,7 @@ checkpoint="$work_dir/checkpoints/$(cat "$work_dir/checkpoints/latest")"
 # The trained model as one TorchScript file (6 views, T = 1), then run on 3 synthetic val samples.
 "$bin/flexmap_export" --config configs/smoke.yaml --checkpoint "$checkpoint" --work-dir "$work_dir/export"
 "$bin/flexmap_infer" --config configs/smoke.yaml --model "$work_dir/export/model.torchscript.pt" --samples 3 \
-  --work-dir "$work_dir/export"
+  --work-dir "$work_dir/infer"
 
 echo
 echo "main job finished: $work_dir"
@@ -30,4 +30,4 @@ echo "  pictures:           $work_dir/eval/iter_*/vis/"
 echo "  loss curve:         $work_dir/loss_curve.png"
 echo "  checkpoints:        $work_dir/checkpoints/ (latest: $(cat "$work_dir/checkpoints/latest" 2>/dev/null || echo none))"
 echo "  exported model:     $work_dir/export/model.torchscript.pt (docs/deployment.md)"
-echo "  its predictions:    $work_dir/export/infer/predictions.json, drawings $work_dir/export/infer/*.png"
+echo "  its predictions:    $work_dir/infer/predictions.json, drawings $work_dir/infer/*.png"

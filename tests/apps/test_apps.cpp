@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -227,6 +228,25 @@ TEST_CASE("the main job path trains, checkpoints, evaluates and plots in a short
     }
   }
   CHECK(worst < 1e-4);
+
+  // Image files of another size (the camera drawings just written), 6 views.
+  std::string files;
+  for (const char* cam :
+       {"CAM_FRONT", "CAM_FRONT_RIGHT", "CAM_FRONT_LEFT", "CAM_BACK", "CAM_BACK_LEFT", "CAM_BACK_RIGHT"}) {
+    files += (files.empty() ? "" : ",") + wd + "/infer_exported/synth-0-val-0_" + cam + "_cam.png";
+  }
+  const auto f = run("flexmap_infer", "--config configs/smoke.yaml --model " + exported + " --images " + files +
+                                          " --out " + wd + "/infer_files --work-dir " + wd + "/infer");
+  INFO(f.output);
+  REQUIRE(f.code == 0);
+  const auto p = read(wd + "/infer_files/predictions.json")["frames"];
+  REQUIRE(p.size() == 6);
+  std::set<std::string> views;  // named after the camera configuration (all6)
+  for (const auto& frame : p) views.insert(frame["view"].get<std::string>());
+  CHECK(views == std::set<std::string>{"CAM_FRONT", "CAM_FRONT_RIGHT", "CAM_FRONT_LEFT", "CAM_BACK", "CAM_BACK_LEFT",
+                                       "CAM_BACK_RIGHT"});
+  CHECK(p[0]["elements"].size() == 30);  // eval.top_k of the smoke config
+  CHECK(std::filesystem::exists(wd + "/infer_files/images_CAM_BACK_bev.png"));
 }
 
 TEST_CASE("flexmap_eval without an input is a usage error", "[apps]") {
