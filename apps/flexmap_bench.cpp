@@ -37,24 +37,6 @@ std::vector<std::string> split(const std::string& text) {
   return out;
 }
 
-std::vector<int64_t> positive_list(const std::string& text, const std::string& name) {
-  std::vector<int64_t> out;
-  for (const std::string& item : split(text)) {
-    try {
-      size_t pos = 0;
-      const long long n = std::stoll(item, &pos);
-      if (pos == item.size() && n >= 1) {
-        out.push_back(n);
-        continue;
-      }
-    } catch (const std::exception&) {
-    }
-    throw usage_error("--" + name + ": expected positive integers, got '" + item + "'");
-  }
-  if (out.empty()) throw usage_error("--" + name + ": empty list");
-  return out;
-}
-
 // Peak resident memory since the last reset (VmHWM), MiB; reset_peak() starts a new period.
 double peak_rss_mib() {
   std::ifstream in("/proc/self/status");
@@ -102,9 +84,9 @@ void print_row(const Row& r, bool exported) {
 int run_bench(AppContext& ctx) {
   const auto& cli = ctx.cli;
   const auto presets = split(cli.value("preset").value_or("tiny,paper"));
-  const auto views = positive_list(cli.value("views").value_or("1,2,6"), "views");
-  const auto frames = positive_list(cli.value("frames").value_or("1,3"), "frames");
-  const int64_t repeats = positive_list(cli.value("repeats").value_or("3"), "repeats").front();
+  const auto views = cli.positive_list("views").value_or(std::vector<int64_t>{1, 2, 6});
+  const auto frames = cli.positive_list("frames").value_or(std::vector<int64_t>{1, 3});
+  const int64_t repeats = cli.positive("repeats").value_or(3);
   std::vector<std::string> devices = {"cpu"};
   if (torch::cuda::is_available()) devices.push_back("cuda");
   if (const auto d = cli.value("devices")) devices = split(*d);

@@ -16,25 +16,6 @@ namespace {
 
 using namespace flexmap;
 
-// A positive integer of option `name`.
-int64_t positive(const std::string& text, const std::string& name) {
-  try {
-    size_t pos = 0;
-    const long long n = std::stoll(text, &pos);
-    if (pos == text.size() && n >= 1) return n;
-  } catch (const std::exception&) {
-  }
-  throw usage_error("--" + name + ": expected a positive integer, got '" + text + "'");
-}
-
-std::vector<int64_t> positive_list(const std::string& text, const std::string& name) {
-  std::vector<int64_t> out;
-  std::stringstream ss(text);
-  for (std::string item; std::getline(ss, item, ',');) out.push_back(positive(item, name));
-  if (out.empty()) throw usage_error("--" + name + ": empty list");
-  return out;
-}
-
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream s;
@@ -52,8 +33,8 @@ int run_export(AppContext& ctx) {
   }
   export_::ExportSettings s;
   std::vector<int64_t> views;
-  if (const auto v = cli.value("views")) {
-    views = positive_list(*v, "views");
+  if (const auto v = cli.positive_list("views")) {
+    views = *v;
   } else {
     const std::string name = cli.value("camera-config").value_or(opts.export_options().camera_config());
     const auto it = opts.data().camera_configs().find(name);
@@ -62,8 +43,8 @@ int run_export(AppContext& ctx) {
     }
     views = {static_cast<int64_t>(it->second.size())};
   }
-  std::vector<int64_t> frames = {opts.export_options().num_frames()};
-  if (const auto f = cli.value("frames")) frames = positive_list(*f, "frames");
+  const std::vector<int64_t> frames =
+      cli.positive_list("frames").value_or(std::vector<int64_t>{opts.export_options().num_frames()});
   s.targets.clear();
   for (const int64_t v : views) {
     for (const int64_t t : frames) s.targets.push_back({v, t});
@@ -73,8 +54,14 @@ int run_export(AppContext& ctx) {
   if (const auto image = cli.value("image")) {
     const size_t x = image->find('x');
     if (x == std::string::npos) throw usage_error("--image: expected HxW, got '" + *image + "'");
-    s.height = positive(image->substr(0, x), "image");
-    s.width = positive(image->substr(x + 1), "image");
+    try {
+      size_t ph = 0, pw = 0;
+      s.height = std::stoll(image->substr(0, x), &ph);
+      s.width = std::stoll(image->substr(x + 1), &pw);
+      if (ph != x || pw != image->size() - x - 1 || s.height < 1 || s.width < 1) throw std::invalid_argument("");
+    } catch (const std::exception&) {
+      throw usage_error("--image: expected HxW (positive integers), got '" + *image + "'");
+    }
   }
   s.top_k = opts.eval().top_k();
   s.bev_range = opts.data().gt().bev_range();

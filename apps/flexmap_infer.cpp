@@ -20,16 +20,6 @@ namespace {
 using namespace flexmap;
 namespace fs = std::filesystem;
 
-int64_t positive(const std::string& text, const std::string& name) {
-  try {
-    size_t pos = 0;
-    const long long n = std::stoll(text, &pos);
-    if (pos == text.size() && n >= 1) return n;
-  } catch (const std::exception&) {
-  }
-  throw usage_error("--" + name + ": expected a positive integer, got '" + text + "'");
-}
-
 // --images: a folder (its image files sorted by name) or a comma-separated list of files.
 std::vector<std::string> image_paths(const std::string& arg) {
   std::vector<std::string> out;
@@ -91,7 +81,7 @@ int run_infer(AppContext& ctx) {
   if (cli.value("camera-config") && cli.value("views")) throw usage_error("--camera-config and --views are exclusive");
   std::vector<std::string> names;
   if (const auto v = cli.value("views")) {
-    for (int64_t i = 0; i < positive(*v, "views"); ++i) names.push_back("view" + std::to_string(i));
+    for (int64_t i = 0; i < *cli.positive("views"); ++i) names.push_back("view" + std::to_string(i));
     if (samples_arg) throw usage_error("--samples needs --camera-config (the dataset's cameras), not --views");
   } else {
     const std::string name = cli.value("camera-config").value_or(opts.export_options().camera_config());
@@ -101,9 +91,8 @@ int run_infer(AppContext& ctx) {
     }
     names = it->second;
   }
-  const export_::ExportTarget target{
-      static_cast<int64_t>(names.size()),
-      positive(cli.value("frames").value_or(std::to_string(opts.export_options().num_frames())), "frames")};
+  const export_::ExportTarget target{static_cast<int64_t>(names.size()),
+                                     cli.positive("frames").value_or(opts.export_options().num_frames())};
   export_::ExportSettings defaults;
   defaults.height = opts.data().image_size()[0];
   defaults.width = opts.data().image_size()[1];
@@ -152,7 +141,7 @@ int run_infer(AppContext& ctx) {
     spdlog::info("no calibration with --images: BEV drawings only (--samples draws the camera overlays)");
   } else {
     auto dataset = data::make_dataset(opts.data(), data::Split::kVal);
-    const int64_t wanted = positive(*samples_arg, "samples");
+    const int64_t wanted = *cli.positive("samples");
     int64_t done = 0;
     for (int64_t index = 0; index < dataset->size() && done < wanted; ++index) {
       const auto sequence = dataset->sequence(index, target.frames);

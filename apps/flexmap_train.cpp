@@ -17,17 +17,6 @@ namespace {
 
 using namespace flexmap;
 
-int64_t parse_count(const std::string& option, const std::string& text) {
-  try {
-    size_t pos = 0;
-    const long long n = std::stoll(text, &pos);
-    if (pos != text.size() || n < 1) throw std::invalid_argument("");
-    return n;
-  } catch (const std::exception&) {
-    throw usage_error("--" + option + ": expected a positive integer, got '" + text + "'");
-  }
-}
-
 int run_train(AppContext& ctx) {
   const ExperimentOptions& opts = ctx.config->options;
   const auto& cli = ctx.cli;
@@ -38,7 +27,7 @@ int run_train(AppContext& ctx) {
     throw usage_error("--resume: no checkpoint in " + trainer.checkpoints_dir());
   }
   if (const auto path = cli.value("load-from")) trainer.load_from(*path);
-  const int64_t until = cli.value("max-iters") ? parse_count("max-iters", *cli.value("max-iters")) : 0;
+  const int64_t until = cli.positive("max-iters").value_or(0);
   const bool evaluate = !cli.flag("no-eval");
   if (evaluate)
     trainer.register_hook(std::make_shared<train::EvalHook>([&](int64_t step, const std::string& folder) {

@@ -94,6 +94,36 @@ std::optional<std::string> CommandLine::value(const std::string& name) const {
   return it->second.back();
 }
 
+std::optional<std::vector<int64_t>> CommandLine::positive_list(const std::string& name) const {
+  const auto text = value(name);
+  if (!text) return std::nullopt;
+  std::vector<int64_t> out;
+  size_t start = 0;
+  for (;;) {
+    const size_t comma = text->find(',', start);
+    const std::string item = text->substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    bool ok = false;
+    try {
+      size_t pos = 0;
+      const long long n = std::stoll(item, &pos);
+      ok = pos == item.size() && n >= 1;
+      if (ok) out.push_back(n);
+    } catch (const std::exception&) {
+    }
+    if (!ok) throw usage_error("--" + name + ": expected positive integers, got '" + item + "'");
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+std::optional<int64_t> CommandLine::positive(const std::string& name) const {
+  const auto list = positive_list(name);
+  if (!list) return std::nullopt;
+  if (list->size() != 1) throw usage_error("--" + name + ": expected one positive integer, got '" + *value(name) + "'");
+  return list->front();
+}
+
 std::vector<std::string> CommandLine::values(const std::string& name) const {
   const auto it = values_.find(name);
   return it == values_.end() ? std::vector<std::string>{} : it->second;

@@ -2,6 +2,7 @@
 // The command line shared by every app: --help, --config FILE, --set KEY=VALUE (repeatable),
 // --work-dir DIR, --check-config, plus options an app declares for itself. `--opt value` and
 // `--opt=value` are both accepted. Errors are flexmap::Error of kind kUsage (exit code 2).
+#include <cstdint>
 #include <map>
 #include <optional>
 #include <string>
@@ -33,6 +34,11 @@ class CommandLine {
 
   // Value of a single-valued option, or nullopt when not given.
   std::optional<std::string> value(const std::string& name) const;
+  // The value as positive integers, comma separated ("1,2,6"), or nullopt when not given; anything
+  // else is a usage error "--<name>: expected positive integers, got '<item>'".
+  std::optional<std::vector<int64_t>> positive_list(const std::string& name) const;
+  // The same for a single positive integer.
+  std::optional<int64_t> positive(const std::string& name) const;
   // Every value of a repeatable option, in order.
   std::vector<std::string> values(const std::string& name) const;
   bool flag(const std::string& name) const { return values_.count(name) > 0; }

@@ -132,7 +132,7 @@ TEST_CASE("flexmap_export without a checkpoint or with a bad option is a usage e
   CHECK_THAT(last_line(r.output), Catch::Contains("--checkpoint"));
   r = run("flexmap_export", "--config configs/smoke.yaml --checkpoint x.pt --views 0 --work-dir " + wd);
   CHECK(r.code == 2);
-  CHECK_THAT(last_line(r.output), Catch::Contains("--views: expected a positive integer, got '0'"));
+  CHECK_THAT(last_line(r.output), Catch::Contains("--views: expected positive integers, got '0'"));
 }
 
 TEST_CASE("flexmap_infer checks its inputs", "[apps]") {

@@ -61,3 +61,22 @@ TEST_CASE("apps without a config take no --config", "[core][cli]") {
   CHECK(CommandLine::parse(env, {"--bench"}).flag("bench"));
   CHECK_THROWS_WITH(CommandLine::parse(env, {"--config", "x"}), "unknown option --config (see flexmap_env --help)");
 }
+
+TEST_CASE("positive integers and lists of them parse or are usage errors naming the option", "[core][cli]") {
+  auto parse = [](const std::string& vis) { return CommandLine::parse(kSpec, {"--config", "c.yaml", "--vis", vis}); };
+  CHECK(parse("1,2,6").positive_list("vis") == std::optional<std::vector<int64_t>>({1, 2, 6}));
+  CHECK(parse("3").positive("vis") == std::optional<int64_t>(3));
+  CHECK_FALSE(CommandLine::parse(kSpec, {"--config", "c.yaml"}).positive("vis"));
+  for (const std::string bad : {"0", "-1", "2x", "1,,2", "1,", "1.5", "99999999999999999999"}) {
+    INFO(bad);
+    const auto cli = parse(bad);
+    try {
+      cli.positive_list("vis");
+      FAIL("no error");
+    } catch (const flexmap::Error& e) {
+      CHECK(e.exit_code() == 2);
+      CHECK_THAT(e.what(), Catch::StartsWith("--vis: expected positive integers, got '"));
+    }
+  }
+  CHECK_THROWS_WITH(parse("1,2").positive("vis"), Catch::Contains("--vis: expected one positive integer, got '1,2'"));
+}
