@@ -68,7 +68,7 @@ int run_export(AppContext& ctx) {
   s.classes = opts.eval().classes();
   s.config_text = slurp(ctx.work_dir + "/config.yaml");
   s.checkpoint = *checkpoint;
-  const std::string out = cli.value("output").value_or(ctx.work_dir + "/" + opts.export_options().output());
+  const std::string out = cli.value("out").value_or(ctx.work_dir + "/" + opts.export_options().output());
 
   model::FlexMap net(opts.model());
   net->to(torch::Device(opts.run().device()));
@@ -97,7 +97,7 @@ int main(int argc, char** argv) {
                         {}};
   spec.options = {
       {"checkpoint", "PATH", "checkpoint folder or model.pt to export", false},
-      {"output", "FILE", "output file (default: export.output in the work dir)", false},
+      {"out", "FILE", "output file (default: export.output in the work dir)", false},
       {"camera-config", "NAME", "export for this configuration's number of views (default: export.camera_config)",
        false},
       {"views", "LIST", "numbers of views to export, comma separated (instead of --camera-config)", false},
