@@ -171,11 +171,13 @@ int main(int argc, char** argv) {
                         "Inference speed per camera configuration (frames/s, stage shares, peak memory; JSON lines).",
                         /*uses_config=*/false,
                         {}};
-  spec.options = {{"preset", "LIST", "tiny and/or paper (random weights; default tiny,paper)", false},
-                  {"views", "LIST", "numbers of views (default 1,2,6)", false},
-                  {"frames", "LIST", "numbers of frames T (default 1,3)", false},
-                  {"devices", "LIST", "cpu and/or cuda (default: cpu, and cuda when present)", false},
-                  {"repeats", "N", "timed runs after one warm-up (default 3)", false},
-                  {"model", "FILE", "benchmark an exported model instead (its configurations)", false}};
+  spec.options = {
+      {"preset", "LIST", "tiny and/or paper (random weights; default tiny,paper)", false},
+      {"views", "LIST", "numbers of views (default 1,2,6)", false},
+      {"frames", "LIST", "numbers of frames T (default 1,3)", false},
+      {"devices", "LIST", "cpu and/or cuda (default: cpu, and cuda when present)", false},
+      {"repeats", "N", "timed runs after one warm-up (default 3)", false},
+      {"model", "FILE",
+       "benchmark an exported model instead (its configurations; a checkpoint must be of the tiny preset)", false}};
   return flexmap::run_app(spec, argc, argv, run_bench);
 }
