@@ -87,17 +87,27 @@ int run_bench(AppContext& ctx) {
   const auto views = cli.positive_list("views").value_or(std::vector<int64_t>{1, 2, 6});
   const auto frames = cli.positive_list("frames").value_or(std::vector<int64_t>{1, 3});
   const int64_t repeats = cli.positive("repeats").value_or(3);
-  std::vector<std::string> devices = {"cpu"};
-  if (torch::cuda::is_available()) devices.push_back("cuda");
-  if (const auto d = cli.value("devices")) devices = split(*d);
+  std::vector<std::string> device_names = {"cpu"};
+  if (torch::cuda::is_available()) device_names.push_back("cuda");
+  if (const auto d = cli.value("devices")) device_names = split(*d);
+  std::vector<torch::Device> devices;
+  for (const std::string& dev : device_names) {
+    try {
+      devices.emplace_back(dev);
+    } catch (const std::exception&) {
+      throw usage_error("--devices: expected cpu, cuda or cuda:N, got '" + dev + "'");
+    }
+    if (devices.back().is_cuda() && !torch::cuda::is_available()) throw usage_error("--devices: no CUDA device here");
+  }
   const auto model_path = cli.value("model");
+  for (const std::string& preset : presets) {
+    if (preset != "tiny" && preset != "paper")
+      throw usage_error("--preset: expected tiny and/or paper, got '" + preset + "'");
+  }
 
   std::printf("%-6s %-5s %3s %3s | %9s %9s | %8s | %6s %6s %6s %6s | %8s\n", "preset", "dev", "V", "T", "best s",
               "mean s", "frames/s", "geom", "fusion", "enh", "dec", "peak MiB");
   for (const std::string& preset : model_path ? std::vector<std::string>{"export"} : presets) {
-    if (preset != "tiny" && preset != "paper" && preset != "export") {
-      throw usage_error("--preset: expected tiny and/or paper, got '" + preset + "'");
-    }
     const bool paper = preset == "paper";
     auto config = load_experiment_config(
                       paper ? "configs/_base_/model/flexmap_paper.yaml" : "configs/_base_/model/flexmap_tiny.yaml",
@@ -106,13 +116,16 @@ int run_bench(AppContext& ctx) {
     export_::ExportSettings settings;
     settings.height = paper ? 294 : 112;
     settings.width = paper ? 518 : 196;
-    for (const std::string& dev : devices) {
-      const torch::Device device(dev);
-      if (device.is_cuda() && !torch::cuda::is_available()) throw usage_error("--devices: no CUDA device here");
+    for (const torch::Device& device : devices) {
+      const std::string dev = device.str();
       std::optional<export_::InferenceModel> exported;
       model::FlexMap net{nullptr};
       if (model_path) {
         exported = export_::InferenceModel::open(*model_path, config.model(), settings, device);
+        if (!exported->exported()) {
+          throw usage_error("--model: " + *model_path +
+                            " is not an exported model (benchmark checkpoints with --preset)");
+        }
         settings = exported->settings();
       } else {
         torch::manual_seed(0);
@@ -171,13 +184,11 @@ int main(int argc, char** argv) {
                         "Inference speed per camera configuration (frames/s, stage shares, peak memory; JSON lines).",
                         /*uses_config=*/false,
                         {}};
-  spec.options = {
-      {"preset", "LIST", "tiny and/or paper (random weights; default tiny,paper)", false},
-      {"views", "LIST", "numbers of views (default 1,2,6)", false},
-      {"frames", "LIST", "numbers of frames T (default 1,3)", false},
-      {"devices", "LIST", "cpu and/or cuda (default: cpu, and cuda when present)", false},
-      {"repeats", "N", "timed runs after one warm-up (default 3)", false},
-      {"model", "FILE",
-       "benchmark an exported model instead (its configurations; a checkpoint must be of the tiny preset)", false}};
+  spec.options = {{"preset", "LIST", "tiny and/or paper (random weights; default tiny,paper)", false},
+                  {"views", "LIST", "numbers of views (default 1,2,6)", false},
+                  {"frames", "LIST", "numbers of frames T (default 1,3)", false},
+                  {"devices", "LIST", "cpu and/or cuda (default: cpu, and cuda when present)", false},
+                  {"repeats", "N", "timed runs after one warm-up (default 3)", false},
+                  {"model", "FILE", "benchmark an exported model instead (its configurations)", false}};
   return flexmap::run_app(spec, argc, argv, run_bench);
 }

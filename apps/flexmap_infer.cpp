@@ -140,6 +140,12 @@ int run_infer(AppContext& ctx) {
     add_run(model.run(images.to(device), target), gt, latest, ds, o);
     spdlog::info("no calibration with --images: BEV drawings only (--samples draws the camera overlays)");
   } else {
+    if (opts.data().image_size()[0] != s.height || opts.data().image_size()[1] != s.width) {
+      throw usage_error("--samples: the model takes " + std::to_string(s.height) + "x" + std::to_string(s.width) +
+                        " images but data.image_size is " + std::to_string(opts.data().image_size()[0]) + "x" +
+                        std::to_string(opts.data().image_size()[1]) + " (--set data.image_size=[" +
+                        std::to_string(s.height) + "," + std::to_string(s.width) + "])");
+    }
     auto dataset = data::make_dataset(opts.data(), data::Split::kVal);
     const int64_t wanted = *cli.positive("samples");
     int64_t done = 0;

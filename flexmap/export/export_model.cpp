@@ -2,6 +2,7 @@
 
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include <torch/csrc/jit/frontend/resolver.h>
 #include <torch/version.h>
@@ -171,9 +172,16 @@ torch::jit::Module export_model(model::FlexMap& model, const ExportSettings& set
 }
 
 std::string compare_outputs(const ExportOutputs& a, const ExportOutputs& b, double tol) {
-  if (a.scores.sizes() != b.scores.sizes() || a.labels.sizes() != b.labels.sizes() ||
-      a.points.sizes() != b.points.sizes()) {
-    return "shapes " + c10::str(a.points.sizes()) + " and " + c10::str(b.points.sizes());
+  for (const auto& [x, y, what] :
+       {std::make_tuple(a.scores, b.scores, "scores"), std::make_tuple(a.labels, b.labels, "labels"),
+        std::make_tuple(a.points, b.points, "points")}) {
+    if (x.sizes() != y.sizes())
+      return std::string(what) + " shapes " + c10::str(x.sizes()) + " and " + c10::str(y.sizes());
+  }
+  for (const auto* o : {&a, &b}) {
+    if (!torch::isfinite(o->scores).all().item<bool>() || !torch::isfinite(o->points).all().item<bool>()) {
+      return std::string(o == &a ? "the first" : "the second") + " outputs hold non-finite scores or points";
+    }
   }
   const auto as = a.scores.cpu().to(torch::kFloat64), bs = b.scores.cpu().to(torch::kFloat64);
   const auto al = a.labels.cpu(), bl = b.labels.cpu();
@@ -189,8 +197,8 @@ std::string compare_outputs(const ExportOutputs& a, const ExportOutputs& b, doub
       bool found = false;
       for (int64_t j = 0; j < k && !found; ++j) {
         if (used[static_cast<size_t>(j)] || al[0][v][i].item<int64_t>() != bl[0][v][j].item<int64_t>()) continue;
-        if (std::abs(si - bs[0][v][j].item<double>()) > tol) continue;
-        if ((ap[0][v][i] - bp[0][v][j]).abs().max().item<double>() > tol) continue;
+        if (!(std::abs(si - bs[0][v][j].item<double>()) <= tol)) continue;
+        if (!((ap[0][v][i] - bp[0][v][j]).abs().max().item<double>() <= tol)) continue;
         used[static_cast<size_t>(j)] = found = true;
       }
       if (!found && si > kth + tol) {
@@ -224,7 +232,8 @@ LoadedExport load_export(const std::string& path, const torch::Device& device) {
   } catch (const std::exception& e) {
     throw input_error(path, std::string("no FlexMap metadata (extra/") + kMetadataFile + "): " + e.what());
   }
-  if (out.metadata.value("format", "") != "flexmap-torchscript") {
+  if (!out.metadata.is_object() || !out.metadata.contains("format") || !out.metadata["format"].is_string() ||
+      out.metadata["format"] != "flexmap-torchscript") {
     throw input_error(path, "not a FlexMap export (metadata format is not flexmap-torchscript)");
   }
   out.module.eval();

@@ -69,7 +69,7 @@ InferenceModel InferenceModel::open(const std::string& path, const model::ModelO
     lo.strict = true;
     load_state_dict(*m.eager_, train::model_file(path), lo);
     m.eager_->eval();
-  } catch (const Error& e) {
+  } catch (const std::exception& e) {  // flexmap::Error and libtorch's c10::Error alike
     throw input_error(path, "neither a FlexMap export" + (not_export.empty() ? "" : " (" + not_export + ")") +
                                 " nor a checkpoint of this config's model (" + e.what() + ")");
   }

@@ -101,8 +101,8 @@ TEST_CASE("config and usage errors exit 2 with one line", "[apps]") {
 }
 
 TEST_CASE("help prints the options and exits 0", "[apps]") {
-  for (const char* app :
-       {"flexmap_env", "flexmap_train", "flexmap_eval", "flexmap_export", "flexmap_infer", "flexmap_synth"}) {
+  for (const char* app : {"flexmap_env", "flexmap_train", "flexmap_eval", "flexmap_export", "flexmap_infer",
+                          "flexmap_bench", "flexmap_synth"}) {
     const auto r = run(app, "--help");
     INFO(app);
     CHECK(r.code == 0);
@@ -133,6 +133,15 @@ TEST_CASE("flexmap_export without a checkpoint or with a bad option is a usage e
   r = run("flexmap_export", "--config configs/smoke.yaml --checkpoint x.pt --views 0 --work-dir " + wd);
   CHECK(r.code == 2);
   CHECK_THAT(last_line(r.output), Catch::Contains("--views: expected positive integers, got '0'"));
+}
+
+TEST_CASE("flexmap_bench checks its options", "[apps]") {
+  auto r = run("flexmap_bench", "--devices gpu --preset tiny --views 1 --frames 1 --repeats 1");
+  CHECK(r.code == 2);
+  CHECK_THAT(last_line(r.output), Catch::Contains("--devices: expected cpu, cuda or cuda:N, got 'gpu'"));
+  r = run("flexmap_bench", "--preset export");
+  CHECK(r.code == 2);
+  CHECK_THAT(last_line(r.output), Catch::Contains("--preset: expected tiny and/or paper"));
 }
 
 TEST_CASE("flexmap_infer checks its inputs", "[apps]") {

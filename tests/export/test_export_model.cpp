@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <memory>
 
 #include "flexmap/core/error.h"
@@ -93,6 +94,12 @@ TEST_CASE("the exported model gives the eager model's predictions for every conf
   torch::manual_seed(1);
   model::FlexMap other(o.model());
   CHECK_FALSE(compare_outputs(run_eager(other, images, {1, 1}, e.s), before, 1e-4).empty());
+  // Non-finite outputs never compare equal (NaN fails every <= test).
+  ExportOutputs nan = before;
+  nan.scores = before.scores.clone();
+  nan.scores[0][0][0] = std::numeric_limits<float>::quiet_NaN();
+  CHECK_THAT(compare_outputs(before, nan, 1e-4), Catch::Contains("non-finite"));
+  CHECK(compare_outputs(before, before, 1e-4).empty());
 }
 
 TEST_CASE("the export's metadata travels in the archive", "[export]") {
