@@ -1,6 +1,7 @@
 // flexmap_bench: inference speed of FlexMap per camera configuration (docs/deployment.md).
 // Per preset (tiny, paper: random weights), device (CPU; CUDA with bf16 autocast when present) and
-// configuration (V views, T frames): one warm-up forward, then `repeats` timed ones of the whole
+// configuration (V views, T frames): warm-up forwards (1; 3 for an export, whose TorchScript
+// executor optimises during its first runs), then `repeats` timed ones of the whole
 // inference path (model + top-k decoding; images already on the device, no data loading), the
 // device synchronised before the clock stops. Prints a table and one JSON line per configuration
 // (frames/s = model calls per second, each giving the V views' maps of the latest frame), with
@@ -145,7 +146,10 @@ int run_bench(AppContext& ctx) {
         const auto stream_ids = ids.stream_ids.to(device), time_ids = ids.time_ids.to(device);
         reset_peak();
         Row row{preset, dev, target.views, target.frames, 1e30, 0, {}, 0};
-        for (int64_t r = 0; r <= repeats; ++r) {  // r = 0 warms up
+        // TorchScript's profiling executor specialises and optimises the graph during its first
+        // runs (the second one took 3.9 s instead of 0.17 s here): an export warms up 3 times.
+        const int64_t warmup = cli.positive("warmup").value_or(exported ? 3 : 1);
+        for (int64_t r = 1 - warmup; r <= repeats; ++r) {  // r <= 0 warms up
           torch::NoGradGuard no_grad;
           const train::CudaBf16Autocast bf16(device.is_cuda());
           model::StageTimes st;
@@ -162,7 +166,7 @@ int run_bench(AppContext& ctx) {
           }
           sync(device);
           const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-          if (r == 0) continue;
+          if (r <= 0) continue;
           row.mean_s += s / static_cast<double>(repeats);
           if (s < row.best_s) {
             row.best_s = s;
@@ -188,7 +192,8 @@ int main(int argc, char** argv) {
                   {"views", "LIST", "numbers of views (default 1,2,6)", false},
                   {"frames", "LIST", "numbers of frames T (default 1,3)", false},
                   {"devices", "LIST", "cpu and/or cuda (default: cpu, and cuda when present)", false},
-                  {"repeats", "N", "timed runs after one warm-up (default 3)", false},
+                  {"repeats", "N", "timed runs after the warm-up (default 3)", false},
+                  {"warmup", "N", "untimed runs first (default 1; 3 for an exported model)", false},
                   {"model", "FILE", "benchmark an exported model instead (its configurations)", false}};
   return flexmap::run_app(spec, argc, argv, run_bench);
 }
