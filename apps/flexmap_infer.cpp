@@ -14,6 +14,7 @@
 #include "flexmap/eval/result_file.h"
 #include "flexmap/export/inference_model.h"
 #include "flexmap/inference/image_tensor.h"
+#include "flexmap/inference/predict.h"
 
 namespace {
 
@@ -165,15 +166,7 @@ int run_infer(AppContext& ctx) {
       std::vector<eval::ResultFrame> gt;
       std::vector<cv::Mat> pictures;
       for (const auto& view : latest.views) {
-        eval::ResultFrame g;
-        g.sample = latest.token;
-        g.view = view.name;
-        g.camera = view.camera;
-        g.ego_pose = latest.ego_to_global;
-        g.scene = latest.scene_name;
-        g.timestamp = latest.timestamp;
-        for (const auto& e : view.gt) g.elements.push_back({e.cls, 1.0, e.points});
-        gt.push_back(std::move(g));
+        gt.push_back(inference::ground_truth_frame(latest, view));
         pictures.push_back(view.image);
       }
       add_run(model.run(images.to(device), target), gt, pictures, ds, o);

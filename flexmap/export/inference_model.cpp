@@ -4,26 +4,13 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/core/state_dict.h"
+#include "flexmap/inference/predict.h"
 #include "flexmap/train/checkpoint.h"
 
 namespace flexmap::export_ {
 
 std::vector<eval::ResultElement> view_elements(const ExportOutputs& o, int64_t view) {
-  const auto scores = o.scores[0][view].to(torch::kCPU, torch::kFloat64).contiguous();
-  const auto labels = o.labels[0][view].to(torch::kCPU, torch::kInt64).contiguous();
-  const auto points = o.points[0][view].to(torch::kCPU, torch::kFloat64).contiguous();  // [K, P, 2]
-  const auto s = scores.accessor<double, 1>();
-  const auto l = labels.accessor<int64_t, 1>();
-  const auto p = points.accessor<double, 3>();
-  std::vector<eval::ResultElement> out;
-  for (int64_t i = 0; i < scores.size(0); ++i) {
-    eval::ResultElement e;
-    e.cls = static_cast<int>(l[i]);
-    e.score = s[i];
-    for (int64_t j = 0; j < points.size(1); ++j) e.points.emplace_back(p[i][j][0], p[i][j][1]);
-    out.push_back(std::move(e));
-  }
-  return out;
+  return inference::view_elements({o.scores[0], o.labels[0], o.points[0]}, view);
 }
 
 ExportSettings settings_from_metadata(const nlohmann::json& m, const std::string& path) {

@@ -22,23 +22,41 @@ TopK decode_top_k(const torch::Tensor& logits, const torch::Tensor& points, int6
   return {std::get<0>(top), indices.remainder(c), picked * extent + origin};
 }
 
-std::vector<eval::ResultElement> decode_view(const torch::Tensor& logits, const torch::Tensor& points, int64_t top_k,
-                                             const std::vector<double>& bev_range) {
-  const TopK d = decode_top_k(logits.detach().to(torch::kCPU).unsqueeze(0),
-                              points.detach().to(torch::kCPU, torch::kFloat64).unsqueeze(0), top_k, bev_range);
-  const auto scores = d.scores[0].contiguous(), labels = d.labels[0].contiguous(), pts = d.points[0].contiguous();
-  const auto s = scores.accessor<float, 1>();
+std::vector<eval::ResultElement> view_elements(const TopK& decoded, int64_t view) {
+  const auto scores = decoded.scores[view].to(torch::kCPU, torch::kFloat64).contiguous();
+  const auto labels = decoded.labels[view].to(torch::kCPU, torch::kInt64).contiguous();
+  const auto points = decoded.points[view].to(torch::kCPU, torch::kFloat64).contiguous();  // [K, P, 2]
+  const auto s = scores.accessor<double, 1>();
   const auto l = labels.accessor<int64_t, 1>();
-  const auto q = pts.accessor<double, 3>();
+  const auto p = points.accessor<double, 3>();
   std::vector<eval::ResultElement> out;
   for (int64_t i = 0; i < scores.size(0); ++i) {
     eval::ResultElement e;
     e.cls = static_cast<int>(l[i]);
     e.score = s[i];
-    for (int64_t j = 0; j < pts.size(1); ++j) e.points.emplace_back(q[i][j][0], q[i][j][1]);
+    for (int64_t j = 0; j < points.size(1); ++j) e.points.emplace_back(p[i][j][0], p[i][j][1]);
     out.push_back(std::move(e));
   }
   return out;
+}
+
+eval::ResultFrame ground_truth_frame(const data::Sample& sample, const data::CameraView& view) {
+  eval::ResultFrame gt;
+  gt.sample = sample.token;
+  gt.view = view.name;
+  gt.camera = view.camera;
+  gt.ego_pose = sample.ego_to_global;
+  gt.scene = sample.scene_name;
+  gt.timestamp = sample.timestamp;
+  for (const auto& e : view.gt) gt.elements.push_back({e.cls, 1.0, e.points});
+  return gt;
+}
+
+std::vector<eval::ResultElement> decode_view(const torch::Tensor& logits, const torch::Tensor& points, int64_t top_k,
+                                             const std::vector<double>& bev_range) {
+  return view_elements(decode_top_k(logits.detach().to(torch::kCPU).unsqueeze(0),
+                                    points.detach().to(torch::kCPU, torch::kFloat64).unsqueeze(0), top_k, bev_range),
+                       0);
 }
 
 std::vector<int64_t> predicted_indices(int64_t dataset_size, const PredictOptions& options) {
@@ -96,16 +114,8 @@ PredictionSet predict_dataset(model::FlexMap& model, const data::Dataset& datase
       pred.sample = latest.token;
       pred.view = view.name;
       pred.elements = decode_view(out.logits[layer][0][s], out.points[layer][0][s], options.top_k, bev);
-      eval::ResultFrame gt;
-      gt.sample = latest.token;
-      gt.view = view.name;
-      gt.camera = view.camera;
-      gt.ego_pose = latest.ego_to_global;
-      gt.scene = latest.scene_name;
-      gt.timestamp = latest.timestamp;
-      for (const auto& e : view.gt) gt.elements.push_back({e.cls, 1.0, e.points});
       set.predictions.frames.push_back(std::move(pred));
-      set.ground_truth.frames.push_back(std::move(gt));
+      set.ground_truth.frames.push_back(ground_truth_frame(latest, view));
     }
     progress.advance();
   }

@@ -40,6 +40,12 @@ struct TopK {
 TopK decode_top_k(const torch::Tensor& logits, const torch::Tensor& points, int64_t top_k,
                   const std::vector<double>& bev_range);
 
+// View `view` of a decoding as result-file elements (scores, labels, points of that view).
+std::vector<eval::ResultElement> view_elements(const TopK& decoded, int64_t view);
+
+// The ground-truth frame of one view of a sample, with camera, ego pose, scene and timestamp.
+eval::ResultFrame ground_truth_frame(const data::Sample& sample, const data::CameraView& view);
+
 // logits [N, C], points [N, P, 2] in [0, 1] of one view -> top_k elements (metres, view frame).
 std::vector<eval::ResultElement> decode_view(const torch::Tensor& logits, const torch::Tensor& points, int64_t top_k,
                                              const std::vector<double>& bev_range);
