@@ -65,7 +65,8 @@ int main(int argc, char** argv) {
       {"row-height", "PX", "height of one camera row in the PNG (default 256)", false},
       {"nuscenes", "DIR", "write the dataset in nuScenes format to DIR instead of drawing", false},
       {"scenes", "N", "with --nuscenes: scenes per split (default: all of the config's)", false},
-      {"version", "NAME", "with --nuscenes: the table folder (default v1.0-synthetic)", false}};
+      {"version", "NAME", "with --nuscenes: the table folder (default v1.0-synthetic)", false},
+      {"image-size", "WxH", "with --nuscenes: the written image size (default 1600x900, as nuScenes)", false}};
   return run_app(spec, argc, argv, [](AppContext& ctx) {
     const auto& options = ctx.config->options.data();
     if (const auto dir = ctx.cli.value("nuscenes")) {
@@ -73,6 +74,12 @@ int main(int argc, char** argv) {
       w.root = *dir;
       if (const auto v = ctx.cli.value("version")) w.version = *v;
       if (const auto n = ctx.cli.value("scenes")) w.max_scenes = parse_count(*n, "scenes");
+      if (const auto size = ctx.cli.value("image-size")) {
+        const auto x = size->find('x');
+        if (x == std::string::npos) throw usage_error("--image-size expects WxH, e.g. 1600x900, got '" + *size + "'");
+        w.image_width = parse_count(size->substr(0, x), "image-size");
+        w.image_height = parse_count(size->substr(x + 1), "image-size");
+      }
       const auto summary = write_nuscenes(options, w);
       std::printf("wrote %lld scenes, %lld samples, %lld images to %s\n", static_cast<long long>(summary.scenes),
                   static_cast<long long>(summary.samples), static_cast<long long>(summary.images), dir->c_str());

@@ -12,6 +12,16 @@ flexmap_area(data
     dataset.cpp
     dataset_factory.cpp
     batch_sampler.cpp
+    image_loader.cpp
+    gt_cache.cpp
+    nuscenes/token.cpp
+    nuscenes/table_reader.cpp
+    nuscenes/tables.cpp
+    nuscenes/map_expansion.cpp
+    nuscenes/nuscenes_index.cpp
+    nuscenes/nuscenes_gt.cpp
+    nuscenes/nuscenes_dataset.cpp
+    nuscenes/preflight.cpp
   DEPS
-    flexmap_geometry opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json
+    flexmap_geometry flexmap_core opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json
 )

@@ -9,6 +9,7 @@
 #include <torch/arg.h>
 
 #include "flexmap/core/config_fields.h"
+#include "flexmap/data/nuscenes/nuscenes_options.h"
 #include "flexmap/data/synthetic/synthetic_options.h"
 #include "flexmap/geometry/gt_options.h"
 
@@ -30,18 +31,17 @@ inline CameraConfigMap nuscenes_camera_configs() {
 
 struct DataOptions {
   TORCH_ARG(std::string, dataset) = "synthetic";             // synthetic | nuscenes | av2
-  TORCH_ARG(std::string, root) = "";                         // dataset folder (not used by synthetic)
-  TORCH_ARG(std::string, version) = "";                      // e.g. v1.0-trainval
   TORCH_ARG(std::vector<int64_t>, image_size) = {294, 518};  // [H, W], multiples of 14
   TORCH_ARG(geometry::GtOptions, gt) = {};
   // Named camera configurations: name -> camera streams. The default is the nuScenes set of
   // docs/design.md section 3; configs/_base_/cameras/av2.yaml replaces it for Argoverse 2.
   TORCH_ARG(CameraConfigMap, camera_configs) = nuscenes_camera_configs();
   TORCH_ARG(SyntheticOptions, synthetic) = {};  // the built-in world (dataset: synthetic)
+  TORCH_ARG(NuscenesOptions, nuscenes) = {};    // dataset: nuscenes
 
  public:
   template <class V> void visit(V& v) {
-    FLEXMAP_FIELDS(v, dataset, root, version, image_size, gt, camera_configs, synthetic)
+    FLEXMAP_FIELDS(v, dataset, image_size, gt, camera_configs, synthetic, nuscenes)
     check_choice(v, "dataset", dataset(), {"synthetic", "nuscenes", "av2"});
     v.check(image_size().size() == 2, "image_size", "must be [H, W]");
     v.check(image_size().size() == 2 && image_size()[0] > 0 && image_size()[0] % 14 == 0 && image_size()[1] > 0 &&

@@ -11,4 +11,11 @@ flexmap_test(data
   test_synthetic_options.cpp
   test_batch_sampler.cpp
   test_world_pin.cpp
+  test_image_loader.cpp
+  test_gt_cache.cpp
+  test_nuscenes_tables.cpp
+  test_map_expansion.cpp
+  test_nuscenes_index.cpp
+  test_nuscenes_dataset.cpp
+  test_nuscenes_mutation.cpp
 )

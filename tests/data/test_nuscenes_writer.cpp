@@ -17,6 +17,7 @@
 
 using namespace flexmap::data;
 using namespace flexmap::data::synthetic;
+using flexmap::geometry::Rigid3;
 using nlohmann::json;
 namespace fs = std::filesystem;
 
@@ -34,42 +35,6 @@ std::map<std::string, json> by_token(const json& table) {
   return out;
 }
 
-// A minimal nuScenes map reader: the GT pipeline's layers from a map expansion file.
-flexmap::geometry::MapLayers read_layers(const json& m, bool with_lanes) {
-  std::map<std::string, Eigen::Vector2d> nodes;
-  for (const auto& n : m["node"]) nodes[n["token"]] = {n["x"].get<double>(), n["y"].get<double>()};
-  auto points = [&](const json& tokens) {
-    flexmap::geometry::Polyline out;
-    for (const auto& t : tokens) out.push_back(nodes.at(t.get<std::string>()));
-    return out;
-  };
-  const auto lines = by_token(m["line"]), polygons = by_token(m["polygon"]);
-  auto polygon = [&](const std::string& token) {
-    flexmap::geometry::Polygon p;
-    p.exterior = flexmap::geometry::close_ring(points(polygons.at(token)["exterior_node_tokens"]));
-    return p;
-  };
-  flexmap::geometry::MapLayers layers;
-  // Dividers in the writer's order (road and lane dividers interleaved): match by line token order.
-  std::vector<std::pair<std::string, flexmap::geometry::Polyline>> dividers;
-  for (const char* layer : {"road_divider", "lane_divider"}) {
-    for (const auto& d : m[layer])
-      dividers.emplace_back(d["line_token"], points(lines.at(d["line_token"])["node_tokens"]));
-  }
-  std::vector<std::string> order;
-  for (const auto& l : m["line"]) order.push_back(l["token"]);
-  std::sort(dividers.begin(), dividers.end(), [&](const auto& a, const auto& b) {
-    return std::find(order.begin(), order.end(), a.first) < std::find(order.begin(), order.end(), b.first);
-  });
-  for (auto& d : dividers) layers.dividers.push_back(d.second);
-  for (const auto& c : m["ped_crossing"]) layers.crossings.push_back(polygon(c["polygon_token"]));
-  for (const auto& s : m["road_segment"]) layers.road_surfaces.push_back(polygon(s["polygon_token"]));
-  if (with_lanes) {
-    for (const auto& l : m["lane"]) layers.road_surfaces.push_back(polygon(l["polygon_token"]));
-  }
-  return layers;
-}
-
 }  // namespace
 
 TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion and JPEGs", "[data][synthetic]") {
@@ -79,6 +44,8 @@ TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion an
   NuscenesWriteOptions w;
   w.root = root;
   w.show_progress = false;
+  w.image_width = 196;  // the rendered size (the reader's tests write 1600 x 900)
+  w.image_height = 112;
   const auto summary = write_nuscenes(o, w);
   CHECK(summary.scenes == 2);
   CHECK(summary.samples == 5);
@@ -91,10 +58,10 @@ TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion an
              log = load(tables / "log.json"), map = load(tables / "map.json");
   CHECK(scene.size() == 2);
   CHECK(sample.size() == 5);
-  CHECK(sample_data.size() == 30);
-  CHECK(ego_pose.size() == 30);
-  CHECK(calib.size() == 12);
-  CHECK(sensor.size() == 6);
+  CHECK(sample_data.size() == 35);  // 6 cameras and LIDAR_TOP per sample
+  CHECK(ego_pose.size() == 35);
+  CHECK(calib.size() == 14);
+  CHECK(sensor.size() == 7);
   CHECK(log.size() == 2);
   CHECK(map.size() == 2);
   for (const char* empty : {"category", "attribute", "visibility", "instance", "sample_annotation"}) {
@@ -130,9 +97,26 @@ TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion an
     REQUIRE(poses.count(sd["ego_pose_token"]) == 1);
     REQUIRE(calibs.count(sd["calibrated_sensor_token"]) == 1);
     CHECK(sd["is_key_frame"] == true);
+    const auto& channel = sensors.at(calibs.at(sd["calibrated_sensor_token"])["sensor_token"])["channel"];
+    if (channel == "LIDAR_TOP") {
+      // A .pcd.bin of 21 x 21 ground points, 5 float32 each; the ground is 1.84 m below the LiDAR.
+      const auto path = fs::path(root) / sd["filename"].get<std::string>();
+      CHECK(sd["filename"].get<std::string>().rfind("samples/LIDAR_TOP/", 0) == 0);
+      CHECK(path.extension() == ".bin");
+      REQUIRE(fs::file_size(path) == 21 * 21 * 5 * 4);
+      std::ifstream in(path, std::ios::binary);
+      float first[5];
+      in.read(reinterpret_cast<char*>(first), sizeof(first));
+      const auto lidar = Rigid3::from_lists(calibs.at(sd["calibrated_sensor_token"])["rotation"],
+                                            calibs.at(sd["calibrated_sensor_token"])["translation"]);
+      const Eigen::Vector3d ego = lidar.apply(Eigen::Vector3d(first[0], first[1], first[2]));
+      CHECK(std::abs(ego.z()) < 1e-4);
+      CHECK(std::abs(ego.x() + 20) < 1e-4);
+      CHECK(sd["width"] == 0);
+      continue;
+    }
     CHECK(sd["width"] == 196);
     CHECK(sd["height"] == 112);
-    const auto& channel = sensors.at(calibs.at(sd["calibrated_sensor_token"])["sensor_token"])["channel"];
     CHECK(sd["filename"].get<std::string>().rfind("samples/" + channel.get<std::string>() + "/", 0) == 0);
     if (sd["timestamp"] == fly.timestamp) {
       cv::Mat img = cv::imread((fs::path(root) / sd["filename"].get<std::string>()).string(), cv::IMREAD_COLOR);
@@ -149,7 +133,7 @@ TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion an
   }
   CHECK(checked_images == 6);
 
-  // Read the map and calibration back like a nuScenes reader and rebuild the GT of sample 1.
+  // (The GT read back through the map expansion: test_nuscenes_dataset.cpp.)
   const auto& train_scene = scene[0]["name"] == "synth-5-train-0000" ? scene[0] : scene[1];
   const json expansion = load(fs::path(root) / "maps" / "expansion" /
                               (logs.at(train_scene["log_token"])["location"].get<std::string>() + ".json"));
@@ -157,25 +141,6 @@ TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion an
   for (const char* layer : {"node", "line", "polygon", "road_segment", "lane", "road_divider", "lane_divider",
                             "ped_crossing", "drivable_area", "canvas_edge"}) {
     CHECK(expansion.contains(layer));
-  }
-  const auto layers = read_layers(expansion, false);
-  for (const auto& sd : sample_data) {
-    if (sd["timestamp"] != fly.timestamp) continue;
-    const auto& pose = poses.at(sd["ego_pose_token"]);
-    const auto ego = flexmap::geometry::Rigid3::from_lists(pose["rotation"], pose["translation"]);
-    const auto& c = calibs.at(sd["calibrated_sensor_token"]);
-    flexmap::geometry::CameraModel cam;
-    cam.name = sensors.at(c["sensor_token"])["channel"];
-    const auto k = c["camera_intrinsic"];
-    cam.intrinsics = {k[0][0], k[1][1], k[0][2], k[1][2], sd["width"].get<double>(), sd["height"].get<double>()};
-    cam.cam_to_ego = flexmap::geometry::Rigid3::from_lists(c["rotation"], c["translation"]);
-    const auto gt = flexmap::geometry::build_view_gt(layers, ego, cam, o.gt(), o.gt().num_points());
-    const auto it = std::find_if(fly.views.begin(), fly.views.end(), [&](const auto& v) { return v.name == cam.name; });
-    REQUIRE(gt.size() == it->gt.size());
-    for (size_t e = 0; e < gt.size(); ++e) {
-      CHECK(gt[e].cls == it->gt[e].cls);
-      for (size_t p = 0; p < gt[e].points.size(); ++p) CHECK((gt[e].points[p] - it->gt[e].points[p]).norm() < 1e-6);
-    }
   }
   // Lanes tile their road: the lane areas of each road sum to the road polygon's area.
   const auto scene0 = train.scene(0);

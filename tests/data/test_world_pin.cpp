@@ -93,7 +93,7 @@ TEST_CASE("the nuScenes writer's files are pinned for a small world", "[data][sy
     f.bytes(content.data(), content.size());
   }
   INFO(files.size() << " files, hash " << f.h << "ull");
-  CHECK(files.size() == 48u);
-  CHECK(f.h == 1403773525333227885ull);
+  CHECK(files.size() == 53u);  // 1600 x 900 images and a LIDAR_TOP point cloud per sample since the reader landed
+  CHECK(f.h == 15569001943906722330ull);
   fs::remove_all(root);
 }

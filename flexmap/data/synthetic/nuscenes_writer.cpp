@@ -97,6 +97,32 @@ json vector_json(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v
 
 void write_json(const std::string& path, const json& value) { write_file_atomic(path, value.dump(1) + "\n"); }
 
+geometry::Rigid3 lidar_to_ego() {
+  return geometry::Rigid3::from_quaternion(kLidarRotation[0], kLidarRotation[1], kLidarRotation[2], kLidarRotation[3],
+                                           {kLidarTranslation[0], kLidarTranslation[1], kLidarTranslation[2]});
+}
+
+// The shift from the reference frame (ground point under the LiDAR) to the vehicle's ego frame.
+geometry::Rigid3 reference_to_vehicle() {
+  return {Eigen::Matrix3d::Identity(), Eigen::Vector3d(kLidarTranslation[0], kLidarTranslation[1], 0.0)};
+}
+
+// A small LIDAR_TOP point cloud (nuScenes .pcd.bin: float32 x, y, z, intensity, ring per point):
+// a 2 m grid of ground points within 20 m, in the LiDAR frame.
+std::string ground_point_cloud() {
+  const geometry::Rigid3 ego_to_lidar = lidar_to_ego().inverse();
+  std::string bytes;
+  for (int i = -10; i <= 10; ++i) {
+    for (int j = -10; j <= 10; ++j) {
+      const Eigen::Vector3d p = ego_to_lidar.apply(Eigen::Vector3d(2.0 * i, 2.0 * j, 0.0));
+      const float v[5] = {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()), 10.0f,
+                          static_cast<float>(j + 10)};
+      bytes.append(reinterpret_cast<const char*>(v), sizeof(v));
+    }
+  }
+  return bytes;
+}
+
 void write_drivable_mask(const RoadNetwork& network, const std::vector<double>& canvas_edge, const std::string& path) {
   constexpr double kResolution = 0.1;  // m / px, as the devkit's MapMask
   const int w = static_cast<int>(std::ceil(canvas_edge[0] / kResolution));
@@ -146,6 +172,9 @@ struct NuscenesWriter {
         sensor_t.push_back({{"token", nuscenes_token("sensor/" + ch)}, {"channel", ch}, {"modality", "camera"}});
         fs::create_directories(root / "samples" / ch);
       }
+      sensor_t.push_back(
+          {{"token", nuscenes_token("sensor/LIDAR_TOP")}, {"channel", "LIDAR_TOP"}, {"modality", "lidar"}});
+      fs::create_directories(root / "samples" / "LIDAR_TOP");
     }
     int64_t scenes = dataset.num_scenes();
     if (write.max_scenes >= 0) scenes = std::min(scenes, write.max_scenes);
@@ -206,20 +235,31 @@ struct NuscenesWriter {
         {{"token", map_token}, {"log_tokens", {log_token}}, {"category", "semantic_prior"}, {"filename", mask_file}});
   }
 
-  // The calibrated_sensor records of the scene's rig; returns their tokens (in rig order).
+  // The calibrated_sensor records of the scene's rig (camera -> vehicle ego, intrinsics at the
+  // output size) and of LIDAR_TOP; returns their tokens (rig order, then LIDAR_TOP).
   std::vector<std::string> add_calibrations(const SyntheticScene& scene, const std::string& name) {
     std::vector<std::string> calib_tokens;
     for (const auto& cam : scene.rig) {
       const std::string t = nuscenes_token("calibrated_sensor/" + name + "/" + cam.name);
       calib_tokens.push_back(t);
+      const geometry::Rigid3 cam_to_vehicle = reference_to_vehicle() * cam.cam_to_ego;
       calib_t.push_back({{"token", t},
                          {"sensor_token", nuscenes_token("sensor/" + cam.name)},
-                         {"translation", vector_json(cam.cam_to_ego.translation)},
-                         {"rotation", quaternion_json(cam.cam_to_ego)},
-                         {"camera_intrinsic", matrix_json(cam.intrinsics)}});
+                         {"translation", vector_json(cam_to_vehicle.translation)},
+                         {"rotation", quaternion_json(cam_to_vehicle)},
+                         {"camera_intrinsic", matrix_json(cam.intrinsics.scaled(sx(), sy()))}});
     }
+    const std::string t = nuscenes_token("calibrated_sensor/" + name + "/LIDAR_TOP");
+    calib_tokens.push_back(t);
+    calib_t.push_back({{"token", t},
+                       {"sensor_token", nuscenes_token("sensor/LIDAR_TOP")},
+                       {"translation", vector_json(lidar_to_ego().translation)},
+                       {"rotation", quaternion_json(lidar_to_ego())},
+                       {"camera_intrinsic", json::array()}});
     return calib_tokens;
   }
+  double sx() const { return static_cast<double>(write.image_width) / static_cast<double>(options.image_size()[1]); }
+  double sy() const { return static_cast<double>(write.image_height) / static_cast<double>(options.image_size()[0]); }
 
   // Frame f of the scene (of `frames`): its sample record, and per view the JPEG file and the
   // ego_pose and sample_data records.
@@ -234,36 +274,49 @@ struct NuscenesWriter {
                         {"scene_token", scene_token},
                         {"prev", f > 0 ? sample_tokens[static_cast<size_t>(f - 1)] : ""},
                         {"next", f + 1 < frames ? sample_tokens[static_cast<size_t>(f + 1)] : ""}});
-    for (size_t v = 0; v < sample.views.size(); ++v) {
-      const auto& view = sample.views[v];
-      auto sd_token = [&](int64_t frame) {
-        return nuscenes_token("sample_data/" + name + "/" + view.name + "/" + std::to_string(frame));
-      };
-      const std::string sd = sd_token(f);
-      const std::string file =
-          "samples/" + view.name + "/" + name + "__" + view.name + "__" + std::to_string(sample.timestamp) + ".jpg";
-      cv::Mat bgr;
-      cv::cvtColor(view.image, bgr, cv::COLOR_RGB2BGR);
-      if (!cv::imwrite((root / file).string(), bgr, params))
-        throw runtime_error((root / file).string(), "cannot write JPEG");
+    // The vehicle's ego pose (one for every sensor: the synthetic sensors fire together).
+    const geometry::Rigid3 vehicle_to_global = sample.ego_to_global * reference_to_vehicle().inverse();
+    auto sd_token = [&](const std::string& channel, int64_t frame) {
+      return nuscenes_token("sample_data/" + name + "/" + channel + "/" + std::to_string(frame));
+    };
+    // One key-frame sample_data row (and its ego pose) of `channel`.
+    auto add_sample_data = [&](const std::string& channel, const std::string& calib, const std::string& file,
+                               const char* format, int64_t width, int64_t height) {
+      const std::string sd = sd_token(channel, f);
       ego_pose_t.push_back({{"token", sd},
                             {"timestamp", sample.timestamp},
-                            {"rotation", quaternion_json(sample.ego_to_global)},
-                            {"translation", vector_json(sample.ego_to_global.translation)}});
+                            {"rotation", quaternion_json(vehicle_to_global)},
+                            {"translation", vector_json(vehicle_to_global.translation)}});
       sample_data_t.push_back({{"token", sd},
                                {"sample_token", tok},
                                {"ego_pose_token", sd},
-                               {"calibrated_sensor_token", calib_tokens[v]},
+                               {"calibrated_sensor_token", calib},
                                {"timestamp", sample.timestamp},
-                               {"fileformat", "jpg"},
+                               {"fileformat", format},
                                {"is_key_frame", true},
-                               {"height", view.image.rows},
-                               {"width", view.image.cols},
+                               {"height", height},
+                               {"width", width},
                                {"filename", file},
-                               {"prev", f > 0 ? sd_token(f - 1) : ""},
-                               {"next", f + 1 < frames ? sd_token(f + 1) : ""}});
+                               {"prev", f > 0 ? sd_token(channel, f - 1) : ""},
+                               {"next", f + 1 < frames ? sd_token(channel, f + 1) : ""}});
+    };
+    for (size_t v = 0; v < sample.views.size(); ++v) {
+      const auto& view = sample.views[v];
+      const std::string file =
+          "samples/" + view.name + "/" + name + "__" + view.name + "__" + std::to_string(sample.timestamp) + ".jpg";
+      cv::Mat bgr, resized;
+      cv::cvtColor(view.image, bgr, cv::COLOR_RGB2BGR);
+      cv::resize(bgr, resized, cv::Size(static_cast<int>(write.image_width), static_cast<int>(write.image_height)), 0,
+                 0, cv::INTER_LINEAR);
+      if (!cv::imwrite((root / file).string(), resized, params))
+        throw runtime_error((root / file).string(), "cannot write JPEG");
+      add_sample_data(view.name, calib_tokens[v], file, "jpg", write.image_width, write.image_height);
       ++summary.images;
     }
+    const std::string lidar_file =
+        "samples/LIDAR_TOP/" + name + "__LIDAR_TOP__" + std::to_string(sample.timestamp) + ".pcd.bin";
+    write_file_atomic((root / lidar_file).string(), ground_point_cloud());
+    add_sample_data("LIDAR_TOP", calib_tokens.back(), lidar_file, "pcd", 0, 0);
     ++summary.samples;
     progress.advance();
   }
@@ -359,6 +412,9 @@ json map_expansion_json(const RoadNetwork& network, const std::string& location)
 
 NuscenesWriteSummary write_nuscenes(const DataOptions& options, const NuscenesWriteOptions& write) {
   if (write.root.empty()) throw usage_error("the nuScenes output folder is empty");
+  if (write.image_width < 1 || write.image_height < 1 || write.image_width > 8192 || write.image_height > 8192) {
+    throw usage_error("the nuScenes image size must be within 1 .. 8192 px");
+  }
   NuscenesWriter w(options, write);
   fs::create_directories(w.tables);
   fs::create_directories(w.root / "maps" / "expansion");

@@ -7,12 +7,19 @@
 //   <root>/maps/expansion/<location>.json   map expansion v1.3 (node, line, polygon, road_segment,
 //     lane, road_divider, lane_divider, ped_crossing, drivable_area, canvas_edge; other layers empty)
 //   <root>/maps/<map token>.png             drivable-area mask, 0.1 m / px (the devkit's semantic prior)
-//   <root>/samples/<CHANNEL>/<scene>__<CHANNEL>__<timestamp>.jpg   key-frame camera images
+//   <root>/samples/<CHANNEL>/<scene>__<CHANNEL>__<timestamp>.jpg   key-frame camera images, at the
+//     output size (default 1600 x 900, as nuScenes) with the intrinsics scaled to it
+//   <root>/samples/LIDAR_TOP/<scene>__LIDAR_TOP__<timestamp>.pcd.bin  a LIDAR_TOP key frame per sample
+//     (float32 x, y, z, intensity, ring per point: a grid of ground points, so tools that open it work)
 //   <root>/splits.json                      {"train": [scene names], "val": [scene names]}
 // Every synthetic scene is its own log and map location ("synth-<seed>-<split>-<scene>"), since each
 // scene has its own road network. Sample tokens are the on-the-fly tokens hashed (nuscenes_token),
 // images, poses and calibrations are those of SyntheticDataset, so a reader of these files
 // reproduces the on-the-fly samples.
+// Frames as in nuScenes: the ego pose is the vehicle's (rear axle); LIDAR_TOP sits kLidarTranslation
+// ahead of it and up, rotated as on the real car. The synthetic world's ego frame is the ground
+// point under the LiDAR (the reference frame the reader reconstructs), so the written ego pose is
+// the synthetic one moved back by the LiDAR's x, y, and the cameras' calibrations forward by it.
 #include <cstdint>
 #include <string>
 
@@ -28,12 +35,18 @@ struct NuscenesWriteOptions {
   std::string version = "v1.0-synthetic";
   int64_t max_scenes = -1;  // per split; -1 = every scene of the config
   int jpeg_quality = 92;
+  int64_t image_width = 1600, image_height = 900;  // written image size; intrinsics scaled to it
   bool show_progress = true;
 };
 
 struct NuscenesWriteSummary {
   int64_t scenes = 0, samples = 0, images = 0;
 };
+
+// LIDAR_TOP -> ego of the writer (a real nuScenes calibration): x, y, z (m) and w, x, y, z.
+constexpr double kLidarTranslation[3] = {0.943713, 0.0, 1.84023};
+constexpr double kLidarRotation[4] = {0.7077955119163518, -0.006492242056004365, 0.010646214713995808,
+                                      -0.7063073142877817};
 
 // Deterministic 32-hex-digit token of a key (two 64-bit hashes).
 std::string nuscenes_token(const std::string& key);

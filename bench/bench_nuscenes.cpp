@@ -1,0 +1,124 @@
+// The nuScenes reader's figures (docs/datasets.md):
+//   bench_nuscenes tables --dir D [--threads 2]          read a table set (bench_nuscenes_gen writes one
+//                                                        of v1.0-trainval's size): time, rows, peak RSS
+//   bench_nuscenes images [--count 120] [--threads 2]    decode + resize 1600 x 900 JPEGs to the paper's
+//                         [--size 294x518]               518 x 294 and the smoke size 84 x 294, reduced
+//                                                        decode on and off: frames / s
+// Peak memory is the process's maximum resident set (getrusage), read right after the step.
+#include <sys/resource.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "bench/bench_args.h"
+#include "flexmap/core/error.h"
+#include "flexmap/data/image_loader.h"
+#include "flexmap/data/nuscenes/tables.h"
+
+namespace {
+
+using namespace flexmap;
+using Clock = std::chrono::steady_clock;
+
+double peak_rss_gib() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / (1024.0 * 1024.0);  // ru_maxrss is KiB on Linux
+}
+
+int bench_tables(int argc, char** argv) {
+  const std::string dir = bench::arg(argc, argv, "dir", "");
+  const std::string version = bench::arg(argc, argv, "version", "v1.0-trainval");
+  const int threads = std::stoi(bench::arg(argc, argv, "threads", "2"));
+  if (dir.empty()) throw usage_error("tables needs --dir (write a table set with bench_nuscenes_gen)");
+  const auto t0 = Clock::now();
+  const auto t = data::nuscenes::NuscenesTables::load(dir, version, threads);
+  const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::printf("tables %s/%s threads %d\n", dir.c_str(), version.c_str(), threads);
+  std::printf("  %.2f GB of JSON in %.1f s (%.0f MB/s); peak RSS %.2f GiB\n", t.stats.bytes / 1e9, secs,
+              t.stats.bytes / 1e6 / secs, peak_rss_gib());
+  std::printf("  rows: scene %zu sample %zu sample_data %lld (key frames kept %zu) ego_pose %lld (kept %zu)\n",
+              t.scenes.size(), t.samples.size(), static_cast<long long>(t.stats.sample_data_rows), t.key_frames.size(),
+              static_cast<long long>(t.stats.ego_pose_rows), t.ego_poses.size());
+  return 0;
+}
+
+// Writes `count` 1600 x 900 JPEGs with photo-like detail (textured noise, edges) at quality 92:
+// about the size of nuScenes' camera JPEGs.
+std::vector<std::string> write_images(const std::string& dir, int count) {
+  std::filesystem::create_directories(dir);
+  std::mt19937 rng(3);
+  std::vector<std::string> files;
+  for (int i = 0; i < count; ++i) {
+    cv::Mat noise(900, 1600, CV_8UC3), img;
+    cv::randu(noise, cv::Scalar::all(0), cv::Scalar::all(255));
+    cv::GaussianBlur(noise, img, cv::Size(0, 0), 1.2);
+    for (int k = 0; k < 40; ++k) {
+      cv::line(img, {static_cast<int>(rng() % 1600), static_cast<int>(rng() % 900)},
+               {static_cast<int>(rng() % 1600), static_cast<int>(rng() % 900)},
+               cv::Scalar(rng() % 255, rng() % 255, rng() % 255), 1 + static_cast<int>(rng() % 6));
+    }
+    const std::string f = dir + "/" + std::to_string(i) + ".jpg";
+    cv::imwrite(f, img, {cv::IMWRITE_JPEG_QUALITY, 92});
+    files.push_back(f);
+  }
+  return files;
+}
+
+double decode_rate(const std::vector<std::string>& files, int threads, int64_t h, int64_t w, bool reduced) {
+  std::atomic<size_t> next{0};
+  const size_t total = files.size() * 2;  // two passes
+  const auto t0 = Clock::now();
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) {
+    pool.emplace_back([&] {
+      for (size_t k; (k = next.fetch_add(1)) < total;) {
+        (void)data::load_resized_image(files[k % files.size()], 1600, 900, h, w, reduced, "bench");
+      }
+    });
+  }
+  for (auto& t : pool) t.join();
+  return static_cast<double>(total) / std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+int bench_images(int argc, char** argv) {
+  const int count = std::stoi(bench::arg(argc, argv, "count", "120"));
+  const int threads = std::stoi(bench::arg(argc, argv, "threads", "2"));
+  const std::string dir = std::filesystem::temp_directory_path().string() + "/flexmap_bench_jpeg";
+  const auto files = write_images(dir, count);
+  std::printf("images: %d JPEGs of 1600 x 900, %.0f KB each, %d decoding threads\n", count,
+              static_cast<double>(std::filesystem::file_size(files[0])) / 1024.0, threads);
+  for (const auto& [h, w] : std::vector<std::pair<int64_t, int64_t>>{{294, 518}, {84, 294}}) {
+    for (const bool reduced : {false, true}) {
+      const int factor = reduced ? data::reduced_decode_factor(1600, 900, h, w) : 1;
+      std::printf("  -> %lld x %lld, decode 1/%d: %.0f frames/s\n", static_cast<long long>(w),
+                  static_cast<long long>(h), factor, decode_rate(files, threads, h, w, reduced));
+    }
+  }
+  std::filesystem::remove_all(dir);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string what = argc > 1 ? argv[1] : "";
+  try {
+    if (what == "tables") return bench_tables(argc, argv);
+    if (what == "images") return bench_images(argc, argv);
+    std::fprintf(stderr, "usage: bench_nuscenes tables --dir D [--threads N] | images [--count N] [--threads N]\n");
+    return 2;
+  } catch (const Error& e) {
+    std::fprintf(stderr, "bench_nuscenes: error: %s\n", e.what());
+    return e.exit_code();
+  }
+}

@@ -1,0 +1,54 @@
+#pragma once
+// nuScenes as a data::Dataset (data.dataset: nuscenes; docs/datasets.md): the v1.0 tables, the
+// map expansion through the GT cache, the key-frame JPEGs. Construction reads the tables (shared
+// between the splits of one process), indexes the split (every problem found is reported at once)
+// and reads or builds the split's GT cache; `sample` then decodes the requested cameras' images
+// and runs steps 2-4 of the GT pipeline on the cached patch elements.
+//
+// Frames: a sample's ego frame (Sample::ego_to_global) is its LIDAR_TOP ego pose moved to the
+// ground point under the LiDAR (nuscenes_index.h); CameraView::camera.cam_to_ego maps into it
+// through the camera's own ego pose at its own timestamp (CameraView::ego_to_global).
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "flexmap/data/dataset.h"
+#include "flexmap/data/gt_cache.h"
+#include "flexmap/data/nuscenes/nuscenes_index.h"
+
+namespace flexmap::data::nuscenes {
+
+// The camera channels of the nuScenes rig, in rig order.
+const std::vector<std::string>& rig_channels();
+// The channels the configurations of data.camera_configs use, in rig order (others after them).
+std::vector<std::string> configured_channels(const DataOptions& options);
+// The scene names of a split (data.nuscenes.train_split / val_split in data.nuscenes.split_file).
+std::vector<std::string> split_scenes(const DataOptions& options, Split split);
+// The tables of data.nuscenes.root / version, read once per process while someone holds them.
+std::shared_ptr<const NuscenesTables> shared_tables(const DataOptions& options);
+// Throws flexmap::Error (kInput) listing the first problems of `index` and their count.
+void throw_if_problems(const SplitIndex& index, const std::string& split);
+
+class NuscenesDataset : public Dataset {
+ public:
+  NuscenesDataset(DataOptions options, Split split, bool show_progress = true);
+
+  const SceneLayout& scenes() const override { return layout_; }
+  std::vector<std::string> camera_names() const override { return index_.channels; }
+  std::string token(int64_t index) const override;
+  const SplitIndex& index() const { return index_; }
+  const GtCache& gt_cache() const { return cache_; }
+  std::string root() const { return options().nuscenes().root(); }
+
+ protected:
+  Sample load(int64_t index, const SampleRequest& request) const override;
+
+ private:
+  SplitIndex index_;
+  SceneLayout layout_;
+  GtCache cache_;
+};
+
+std::shared_ptr<const Dataset> make_nuscenes_dataset(const DataOptions& options, Split split);
+
+}  // namespace flexmap::data::nuscenes

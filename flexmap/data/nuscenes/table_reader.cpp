@@ -1,0 +1,108 @@
+#include "flexmap/data/nuscenes/table_reader.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include "flexmap/core/error.h"
+
+namespace flexmap::data::nuscenes {
+
+void RecordReader::fail_here(const std::string& message) const {
+  throw json::SyntaxError(c_.offset(), "record " + std::to_string(index_) + ": " + message);
+}
+
+void RecordReader::expect(json::Type type, const char* what) {
+  const json::Type t = c_.peek_type();
+  if (t != type) {
+    fail_here("field \"" + key_ + "\": expected " + what + ", got " + json::type_name(t));
+  }
+}
+
+Token RecordReader::token() {
+  expect(json::Type::kString, "a token (a string)");
+  const uint64_t at = c_.offset();
+  const std::string text = c_.read_string();
+  const auto t = Token::parse(text);
+  if (!t) {
+    throw json::SyntaxError(at, "record " + std::to_string(index_) + ": field \"" + key_ + "\": '" +
+                                    text.substr(0, 40) + "' is not a token (32 hex digits)");
+  }
+  return *t;
+}
+
+std::vector<Token> RecordReader::tokens() {
+  expect(json::Type::kArray, "a list of tokens");
+  std::vector<Token> out;
+  c_.begin_array();
+  for (bool first = true; c_.next_element(first);) out.push_back(token());
+  return out;
+}
+
+std::string RecordReader::string() {
+  expect(json::Type::kString, "a string");
+  return c_.read_string();
+}
+
+int64_t RecordReader::integer() {
+  expect(json::Type::kNumber, "an integer");
+  const uint64_t at = c_.offset();
+  const json::Number n = c_.read_number();
+  if (!n.fits_int64) {
+    throw json::SyntaxError(at, "record " + std::to_string(index_) + ": field \"" + key_ + "\": expected an integer");
+  }
+  return n.integer;
+}
+
+bool RecordReader::boolean() {
+  expect(json::Type::kBoolean, "true or false");
+  return c_.read_bool();
+}
+
+double RecordReader::number() {
+  expect(json::Type::kNumber, "a number");
+  const uint64_t at = c_.offset();
+  const double v = c_.read_number().value;
+  if (!std::isfinite(v)) {
+    throw json::SyntaxError(at, "record " + std::to_string(index_) + ": field \"" + key_ + "\": not a finite number");
+  }
+  return v;
+}
+
+std::vector<double> RecordReader::numbers(size_t expected) {
+  expect(json::Type::kArray, "a list of numbers");
+  const uint64_t at = c_.offset();
+  std::vector<double> out;
+  c_.begin_array();
+  for (bool first = true; c_.next_element(first);) out.push_back(number());
+  if (expected > 0 && out.size() != expected) {
+    throw json::SyntaxError(at, "record " + std::to_string(index_) + ": field \"" + key_ + "\": expected " +
+                                    std::to_string(expected) + " numbers, got " + std::to_string(out.size()));
+  }
+  return out;
+}
+
+std::vector<std::vector<double>> RecordReader::number_rows() {
+  expect(json::Type::kArray, "a list of lists of numbers");
+  std::vector<std::vector<double>> out;
+  c_.begin_array();
+  for (bool first = true; c_.next_element(first);) out.push_back(numbers(0));
+  return out;
+}
+
+void RecordReader::require(bool seen, const char* name) const {
+  if (!seen) throw json::SyntaxError(start_, "record " + std::to_string(index_) + ": missing field \"" + name + "\"");
+}
+
+void check_table_exists(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw input_error(path, "missing table (nuScenes v1.0 keeps its tables as <root>/<version>/<table>.json)");
+  }
+}
+
+void throw_table_error(json::Stream& stream, const std::string& path, const json::SyntaxError& e) {
+  const auto [line, column] = stream.line_column(e.offset);
+  throw input_error(path, "line " + std::to_string(line) + ", column " + std::to_string(column) + ": " + e.message);
+}
+
+}  // namespace flexmap::data::nuscenes

@@ -1,0 +1,126 @@
+#pragma once
+// Streaming reader of one nuScenes table (<root>/<version>/<table>.json: a JSON list of records):
+// the list is cut into chunks of whole records (json::Stream), parsed on `threads` threads with
+// json::Cursor, and each record handed to a row parser that keeps what it needs. No DOM is built,
+// so the 2.63 M sample_data and ego_pose rows of v1.0-trainval (about 1.4 GB of JSON) pass through
+// a few blocks of memory.
+//
+// Errors are flexmap::Error (kInput) "<file>: line L, column C: <problem>", where the problem is a
+// syntax error (a truncated file: "unexpected end of input") or a field error
+// ("record 12: field \"timestamp\": expected an integer").
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <future>
+#include <string>
+#include <vector>
+
+#include "flexmap/core/json/json_cursor.h"
+#include "flexmap/core/json/json_stream.h"
+#include "flexmap/data/nuscenes/token.h"
+
+namespace flexmap::data::nuscenes {
+
+// Typed access to the members of one record. A value of the wrong type, a malformed token or a
+// missing required member throws json::SyntaxError at the value (or the record) with the field named.
+class RecordReader {
+ public:
+  RecordReader(json::Cursor& cursor, size_t index) : c_(cursor), index_(index), start_(cursor.offset()) {}
+
+  // Calls on_key(key) for every member; on_key reads the value through the typed readers below
+  // and returns true, or returns false to have the value skipped.
+  template <class F> void members(F&& on_key) {
+    if (c_.peek_type() != json::Type::kObject) fail_here("expected a record (an object)");
+    c_.begin_object();
+    for (bool first = true; c_.next_key(first, key_);) {
+      if (!on_key(key_)) c_.skip_value();
+    }
+  }
+
+  Token token();
+  std::vector<Token> tokens();  // a list of tokens
+  std::string string();
+  int64_t integer();
+  bool boolean();
+  double number();
+  std::vector<double> numbers(size_t expected);    // a list of `expected` numbers (0 = any)
+  std::vector<std::vector<double>> number_rows();  // a list of lists of numbers (possibly empty)
+  // Throws unless `seen`: "record N: missing field \"name\"".
+  void require(bool seen, const char* name) const;
+  size_t index() const { return index_; }
+  uint64_t record_offset() const { return start_; }
+  json::Cursor& cursor() { return c_; }
+  [[noreturn]] void fail_here(const std::string& message) const;
+
+ private:
+  void expect(json::Type type, const char* what);
+  json::Cursor& c_;
+  size_t index_;
+  uint64_t start_;
+  std::string key_;
+};
+
+// Throws flexmap::Error "<path>: missing table ..." when the file does not exist.
+void check_table_exists(const std::string& path);
+// Turns a json::SyntaxError of `stream` into the flexmap::Error described above.
+[[noreturn]] void throw_table_error(json::Stream& stream, const std::string& path, const json::SyntaxError& e);
+
+// Reads the list at the stream's position (after whitespace; anything else is a SyntaxError):
+// parse(reader, row) fills `row` and returns true to keep it. Kept rows come back in file order.
+template <class Row, class Parse>
+std::vector<Row> read_records(json::Stream& stream, const Parse& parse, int threads = 2) {
+  std::vector<Row> rows;
+  auto parse_chunk = [&parse](const json::ArrayChunk& chunk) {
+    std::vector<Row> out;
+    for (size_t i = 0; i < chunk.spans.size(); ++i) {
+      json::Cursor c(chunk.element(i), chunk.offset(i));
+      RecordReader r(c, chunk.first_index + i);
+      Row row{};
+      if (parse(r, row)) out.push_back(std::move(row));
+    }
+    return out;
+  };
+  auto append = [&rows](std::vector<Row>&& part) {
+    rows.insert(rows.end(), std::make_move_iterator(part.begin()), std::make_move_iterator(part.end()));
+  };
+  if (stream.peek() != '[') {
+    if (stream.at_end()) throw json::SyntaxError(stream.offset(), "unexpected end of input, expected a list");
+    throw json::SyntaxError(stream.offset(), "expected a list of records");
+  }
+  std::deque<std::future<std::vector<Row>>> in_flight;
+  auto collect = [&] {
+    auto next = std::move(in_flight.front());
+    in_flight.pop_front();
+    append(next.get());
+  };
+  try {
+    stream.stream_array([&](json::ArrayChunk&& chunk) {
+      if (threads <= 1) return append(parse_chunk(chunk));
+      in_flight.push_back(
+          std::async(std::launch::async, [&parse_chunk, c = std::move(chunk)] { return parse_chunk(c); }));
+      while (in_flight.size() > static_cast<size_t>(threads)) collect();
+    });
+    while (!in_flight.empty()) collect();
+  } catch (...) {
+    // The first problem in file order: the records cut before a scan error are parsed first.
+    while (!in_flight.empty()) collect();
+    throw;
+  }
+  return rows;
+}
+
+// A whole table file: its one list of records (read_records).
+template <class Row, class Parse>
+std::vector<Row> read_table(const std::string& path, const Parse& parse, int threads = 2) {
+  check_table_exists(path);
+  json::Stream stream = json::Stream::open_file(path);
+  try {
+    std::vector<Row> rows = read_records<Row>(stream, parse, threads);
+    if (!stream.at_end()) throw json::SyntaxError(stream.offset(), "unexpected text after the list");
+    return rows;
+  } catch (const json::SyntaxError& e) {
+    throw_table_error(stream, path, e);
+  }
+}
+
+}  // namespace flexmap::data::nuscenes

@@ -1,0 +1,68 @@
+// Images from dataset files: the reduced decode, the resize policy and its errors.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "flexmap/data/image_loader.h"
+#include "support/fixtures.h"
+
+using namespace flexmap;
+using namespace flexmap::data;
+namespace fs = std::filesystem;
+
+TEST_CASE("the reduced decode factor covers the output size and divides the image", "[data]") {
+  CHECK(reduced_decode_factor(1600, 900, 294, 518) == 2);
+  CHECK(reduced_decode_factor(1600, 900, 84, 294) == 4);
+  CHECK(reduced_decode_factor(1600, 900, 112, 196) == 4);  // 1/8 = 200 x 112.5 does not divide
+  CHECK(reduced_decode_factor(1600, 896, 112, 196) == 8);
+  CHECK(reduced_decode_factor(1600, 900, 900, 1600) == 1);
+}
+
+TEST_CASE("an image is resized with x and y scaled independently, reduced or not", "[data]") {
+  const std::string dir = testing::temp_dir("image_loader");
+  // Smooth content, so that the JPEG's and the reductions' errors stay small.
+  cv::Mat bgr(900, 1600, CV_8UC3);
+  for (int y = 0; y < bgr.rows; ++y) {
+    for (int x = 0; x < bgr.cols; ++x) {
+      bgr.at<cv::Vec3b>(y, x) =
+          cv::Vec3b(static_cast<uint8_t>(x * 255 / 1599), static_cast<uint8_t>(y * 255 / 899), 128);
+    }
+  }
+  const std::string path = dir + "/a.jpg";
+  REQUIRE(cv::imwrite(path, bgr, {cv::IMWRITE_JPEG_QUALITY, 95}));
+  const cv::Mat full = load_resized_image(path, 1600, 900, 294, 518, false, "sample x");
+  const cv::Mat reduced = load_resized_image(path, 1600, 900, 294, 518, true, "sample x");
+  REQUIRE(full.rows == 294);
+  REQUIRE(full.cols == 518);
+  REQUIRE(reduced.size() == full.size());
+  // The file's blue grows with x: channel 2 of the RGB result; its red is the constant 128.
+  CHECK(full.at<cv::Vec3b>(100, 517)[2] > 240);
+  CHECK(full.at<cv::Vec3b>(100, 0)[2] < 15);
+  CHECK(std::abs(full.at<cv::Vec3b>(100, 0)[0] - 128) <= 2);
+  cv::Mat diff;
+  cv::absdiff(full, reduced, diff);
+  CHECK(cv::mean(diff)[0] < 1.5);
+  // The gradient's value at output column u is that of input column (u + 0.5) * 1600 / 518 - 0.5.
+  const double expected = ((300 + 0.5) * 1600.0 / 518.0 - 0.5) * 255.0 / 1599.0;
+  CHECK(std::abs(full.at<cv::Vec3b>(50, 300)[2] - expected) < 3.0);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("image errors name the sample and the file", "[data]") {
+  const std::string dir = testing::temp_dir("image_loader_errors");
+  CHECK_THROWS_WITH(
+      load_resized_image(dir + "/missing.jpg", 1600, 900, 294, 518, true, "sample abc"),
+      Catch::Contains("sample abc") && Catch::Contains("missing.jpg") && Catch::Contains("missing image"));
+  const std::string bad = dir + "/bad.jpg";
+  std::ofstream(bad) << "not a jpeg";
+  CHECK_THROWS_WITH(load_resized_image(bad, 1600, 900, 294, 518, true, "s"), Catch::Contains("cannot decode"));
+  const std::string small = dir + "/small.jpg";
+  cv::imwrite(small, cv::Mat(450, 800, CV_8UC3, cv::Scalar(1, 2, 3)));
+  CHECK_THROWS_WITH(load_resized_image(small, 1600, 900, 294, 518, false, "s"),
+                    Catch::Contains("image is 800 x 450, the tables say 1600 x 900"));
+  fs::remove_all(dir);
+}
