@@ -1,9 +1,10 @@
 // The nuScenes reader's figures (docs/datasets.md):
 //   bench_nuscenes tables --dir D [--threads 2]          read a table set (bench_nuscenes_gen writes one
 //                                                        of v1.0-trainval's size): time, rows, peak RSS
-//   bench_nuscenes images [--count 120] [--threads 2]    decode + resize 1600 x 900 JPEGs to the paper's
-//                         [--size 294x518]               518 x 294 and the smoke size 84 x 294, reduced
-//                                                        decode on and off: frames / s
+//   bench_nuscenes images [--count 120] [--threads 2]    decode + resize 1600 x 900 JPEGs (generated,
+//                         [--from DIR]                   or those of DIR) to the paper's 518 x 294 and
+//                                                        the smoke size 84 x 294, reduced decode on
+//                                                        and off: frames / s
 // Peak memory is the process's maximum resident set (getrusage), read right after the step.
 #include <sys/resource.h>
 
@@ -22,6 +23,8 @@
 #include "bench/bench_args.h"
 #include "flexmap/core/error.h"
 #include "flexmap/data/image_loader.h"
+#include "flexmap/data/nuscenes/nuscenes_dataset.h"
+#include "flexmap/data/nuscenes/nuscenes_index.h"
 #include "flexmap/data/nuscenes/tables.h"
 
 namespace {
@@ -49,11 +52,20 @@ int bench_tables(int argc, char** argv) {
   std::printf("  rows: scene %zu sample %zu sample_data %lld (key frames kept %zu) ego_pose %lld (kept %zu)\n",
               t.scenes.size(), t.samples.size(), static_cast<long long>(t.stats.sample_data_rows), t.key_frames.size(),
               static_cast<long long>(t.stats.ego_pose_rows), t.ego_poses.size());
+  // The split index over every scene of the tables (what a dataset builds after the load).
+  std::vector<std::string> names;
+  for (const auto& s : t.scenes) names.push_back(s.name);
+  const auto t1 = Clock::now();
+  const auto index = data::nuscenes::index_split(t, names, data::nuscenes::rig_channels());
+  std::printf("  index of %zu scenes: %zu samples, %zu problems in %.2f s; peak RSS %.2f GiB\n", names.size(),
+              index.samples.size(), index.problems.size(), std::chrono::duration<double>(Clock::now() - t1).count(),
+              peak_rss_gib());
   return 0;
 }
 
 // Writes `count` 1600 x 900 JPEGs with photo-like detail (textured noise, edges) at quality 92:
-// about the size of nuScenes' camera JPEGs.
+// about 300 KB each, at the heavy end of nuScenes' camera JPEGs (the decode cost grows with the
+// file size).
 std::vector<std::string> write_images(const std::string& dir, int count) {
   std::filesystem::create_directories(dir);
   std::mt19937 rng(3);
@@ -61,7 +73,7 @@ std::vector<std::string> write_images(const std::string& dir, int count) {
   for (int i = 0; i < count; ++i) {
     cv::Mat noise(900, 1600, CV_8UC3), img;
     cv::randu(noise, cv::Scalar::all(0), cv::Scalar::all(255));
-    cv::GaussianBlur(noise, img, cv::Size(0, 0), 1.2);
+    cv::GaussianBlur(noise, img, cv::Size(0, 0), 1.6);
     for (int k = 0; k < 40; ++k) {
       cv::line(img, {static_cast<int>(rng() % 1600), static_cast<int>(rng() % 900)},
                {static_cast<int>(rng() % 1600), static_cast<int>(rng() % 900)},
@@ -94,7 +106,16 @@ int bench_images(int argc, char** argv) {
   const int count = std::stoi(bench::arg(argc, argv, "count", "120"));
   const int threads = std::stoi(bench::arg(argc, argv, "threads", "2"));
   const std::string dir = std::filesystem::temp_directory_path().string() + "/flexmap_bench_jpeg";
-  const auto files = write_images(dir, count);
+  const std::string from = bench::arg(argc, argv, "from", "");
+  std::vector<std::string> files;
+  if (from.empty()) {
+    files = write_images(dir, count);
+  } else {  // 1600 x 900 JPEGs of a folder (e.g. a nuScenes samples/CAM_FRONT)
+    for (const auto& e : std::filesystem::directory_iterator(from)) {
+      if (static_cast<int>(files.size()) < count && e.path().extension() == ".jpg") files.push_back(e.path().string());
+    }
+    if (files.empty()) throw usage_error("--from " + from + " holds no .jpg file");
+  }
   std::printf("images: %d JPEGs of 1600 x 900, %.0f KB each, %d decoding threads\n", count,
               static_cast<double>(std::filesystem::file_size(files[0])) / 1024.0, threads);
   for (const auto& [h, w] : std::vector<std::pair<int64_t, int64_t>>{{294, 518}, {84, 294}}) {
@@ -104,7 +125,7 @@ int bench_images(int argc, char** argv) {
                   static_cast<long long>(h), factor, decode_rate(files, threads, h, w, reduced));
     }
   }
-  std::filesystem::remove_all(dir);
+  if (from.empty()) std::filesystem::remove_all(dir);
   return 0;
 }
 

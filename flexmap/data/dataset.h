@@ -29,9 +29,11 @@ enum class Split { kTrain = 0, kVal = 1 };
 const char* split_name(Split split);  // "train" / "val"
 
 struct CameraView {
-  std::string name;                       // camera stream, e.g. CAM_FRONT
-  geometry::CameraModel camera;           // intrinsics at data.image_size, sensor -> ego (not model input)
-  geometry::Rigid3 ego_to_global;         // ego pose at this camera's own timestamp
+  std::string name;  // camera stream, e.g. CAM_FRONT
+  // Intrinsics at data.image_size and camera -> the sample's ego frame (Sample::ego_to_global),
+  // composed through this camera's own ego pose where the dataset has one (not model input).
+  geometry::CameraModel camera;
+  geometry::Rigid3 ego_to_global;         // ego pose at this camera's own timestamp (information)
   cv::Mat image;                          // CV_8UC3 RGB [H, W] = data.image_size; empty without images
   std::vector<geometry::ViewElement> gt;  // view frame, m, resampled to the request's points
 };

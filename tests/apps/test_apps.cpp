@@ -258,6 +258,77 @@ TEST_CASE("the main job path trains, checkpoints, evaluates and plots in a short
   CHECK(std::filesystem::exists(wd + "/infer_files/images_CAM_BACK_bev.png"));
 }
 
+TEST_CASE("a nuScenes-format copy is prepared, scored and trained on through the nuScenes reader", "[apps][nuscenes]") {
+  namespace fs = std::filesystem;
+  const std::string wd = flexmap::testing::temp_dir("app_nuscenes");
+  const std::string root = wd + "/data";
+  const std::string world =
+      "--set data.synthetic.num_train_samples=6 --set data.synthetic.num_val_samples=3 "
+      "--set data.synthetic.frames_per_scene=3";
+  const auto w = run("flexmap_synth", "--config configs/smoke.yaml " + world + " --nuscenes " + root +
+                                          " --image-size 320x180 --work-dir " + wd + "/synth");
+  INFO(w.output);
+  REQUIRE(w.code == 0);
+  const std::string data =
+      world + " --set data.nuscenes.root=" + root + " --set data.nuscenes.split_file=" + root + "/splits.json";
+  const auto p = run("flexmap_prepare", "--config configs/smoke_nuscenes.yaml " + data + " --work-dir " + wd + "/prep");
+  INFO(p.output);
+  REQUIRE(p.code == 0);
+  const std::string gt = root + "/flexmap_cache/ground_truth_val.json";
+  CHECK(last_line(p.output) == gt);
+  CHECK(fs::is_regular_file(root + "/flexmap_cache/gt_train.bin"));
+  CHECK(fs::is_regular_file(root + "/flexmap_cache/gt_val.bin"));
+  std::ifstream in(gt);
+  const auto j = nlohmann::json::parse(in);
+  REQUIRE(j["frames"].size() == 3 * 6);
+  const auto& f0 = j["frames"][0];
+  CHECK(f0.contains("camera"));
+  CHECK(f0.contains("ego_pose"));
+  CHECK(f0["scene"] == "synth-0-val-0000");
+  CHECK(fs::is_regular_file(fs::path(gt).parent_path() / f0["image"].get<std::string>()));
+  // The baseline protocol's scoring against this file: the GT scores itself at mAP 1.
+  nlohmann::json predictions = j;
+  for (auto& frame : predictions["frames"]) {
+    for (auto& e : frame["elements"]) e["score"] = 0.9;
+  }
+  std::ofstream(wd + "/predictions.json") << predictions.dump();
+  const auto e = run("flexmap_eval", "--config configs/smoke_nuscenes.yaml " + data + " --predictions " + wd +
+                                         "/predictions.json --ground-truth " + gt + " --work-dir " + wd + "/eval");
+  INFO(e.output);
+  REQUIRE(e.code == 0);
+  std::ifstream m(wd + "/eval/metrics.json");
+  const auto metrics = nlohmann::json::parse(m);
+  for (const auto& [name, c] : metrics["configs"].items()) CHECK(c["mAP"].get<double>() == Approx(1.0));
+  // Two training steps read through the nuScenes reader.
+  const auto t =
+      run("flexmap_train", "--config configs/smoke_nuscenes.yaml " + data +
+                               " --set train.max_iters=2 --set train.log_interval=1 --set eval.num_samples=2 "
+                               "--set eval.camera_configs=[front] --set eval.vis=0 --work-dir " +
+                               wd + "/train");
+  INFO(t.output);
+  CHECK(t.code == 0);
+  // The preflight lists every problem: a missing image, a missing map location, an old map version.
+  std::string image, back_image;
+  for (const auto& entry : fs::directory_iterator(root + "/samples/CAM_FRONT")) image = entry.path().string();
+  for (const auto& entry : fs::directory_iterator(root + "/samples/CAM_BACK")) back_image = entry.path().string();
+  fs::remove(image);
+  fs::remove(back_image);
+  fs::remove(root + "/maps/expansion/synth-0-train-0001.json");
+  {
+    std::ifstream mi(root + "/maps/expansion/synth-0-val-0000.json");
+    auto map = nlohmann::json::parse(mi);
+    map["version"] = "1.2";
+    std::ofstream(root + "/maps/expansion/synth-0-val-0000.json") << map.dump();
+  }
+  const auto bad =
+      run("flexmap_prepare", "--config configs/smoke_nuscenes.yaml " + data + " --work-dir " + wd + "/prep2");
+  INFO(bad.output);
+  CHECK(bad.code == 1);
+  CHECK_THAT(bad.output, Catch::Contains("missing image file") && Catch::Contains(image) &&
+                             Catch::Contains("synth-0-train-0001.json") && Catch::Contains("version 1.2") &&
+                             Catch::Contains("4 problem(s) found"));
+}
+
 TEST_CASE("flexmap_eval without an input is a usage error", "[apps]") {
   const std::string wd = flexmap::testing::temp_dir("app_eval_usage");
   const auto r = run("flexmap_eval", "--config configs/smoke.yaml --work-dir " + wd);
