@@ -35,6 +35,19 @@ inline std::string write_nuscenes_copy(const std::string& name, const data::Data
   return w.root;
 }
 
+// The small copy (56 x 32 images) that the tests of one binary share, written once.
+inline const std::string& shared_small_copy() {
+  static const std::string root = write_nuscenes_copy("nuscenes_small", nuscenes_world_options(), 56, 32);
+  return root;
+}
+
+// A fresh copy of the shared small copy in <temp>/<name>, for one mutation.
+inline std::string fresh_copy(const std::string& name) {
+  const std::string dir = temp_dir(name);
+  std::filesystem::copy(shared_small_copy(), dir, std::filesystem::copy_options::recursive);
+  return dir;
+}
+
 // Data options that read the copy at `root` (same image size and GT settings as `world`).
 inline data::DataOptions nuscenes_reader_options(const data::DataOptions& world, const std::string& root) {
   data::DataOptions o = world;

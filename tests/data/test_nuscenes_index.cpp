@@ -15,18 +15,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string& small_copy() {
-  static const std::string root =
-      testing::write_nuscenes_copy("nuscenes_index", testing::nuscenes_world_options(), 56, 32);
-  return root;
-}
-
-std::string fresh_copy(const std::string& name) {
-  const std::string dir = testing::temp_dir(name);
-  fs::copy(small_copy(), dir, fs::copy_options::recursive);
-  return dir;
-}
-
 const std::vector<std::string> kTrainScenes = {"synth-11-train-0000", "synth-11-train-0001"};
 
 bool has_problem(const SplitIndex& index, const std::string& where, const std::string& what) {
@@ -39,7 +27,7 @@ bool has_problem(const SplitIndex& index, const std::string& where, const std::s
 }  // namespace
 
 TEST_CASE("the split index follows each scene's chain and resolves every configured channel", "[data][nuscenes]") {
-  const auto tables = NuscenesTables::load(small_copy(), "v1.0-synthetic");
+  const auto tables = NuscenesTables::load(testing::shared_small_copy(), "v1.0-synthetic");
   const auto index = index_split(tables, kTrainScenes, rig_channels());
   CHECK(index.problems.empty());
   CHECK(index.scene_lengths == std::vector<int64_t>{3, 3});
@@ -55,7 +43,7 @@ TEST_CASE("the split index follows each scene's chain and resolves every configu
 }
 
 TEST_CASE("the split index reports every problem, not just the first", "[data][nuscenes]") {
-  const std::string root = fresh_copy("nuscenes_problems");
+  const std::string root = testing::fresh_copy("nuscenes_problems");
   const std::string tables = root + "/v1.0-synthetic/";
   auto sample = testing::read_json_file(tables + "sample.json");
   auto sd = testing::read_json_file(tables + "sample_data.json");
@@ -100,7 +88,7 @@ TEST_CASE("the split index reports every problem, not just the first", "[data][n
 }
 
 TEST_CASE("chain problems: a loop, a wrong prev, a wrong count, an unknown pose or log", "[data][nuscenes]") {
-  const std::string root = fresh_copy("nuscenes_chain");
+  const std::string root = testing::fresh_copy("nuscenes_chain");
   const std::string tables = root + "/v1.0-synthetic/";
   auto sample = testing::read_json_file(tables + "sample.json");
   auto scene = testing::read_json_file(tables + "scene.json");

@@ -83,8 +83,7 @@ template <class F> int run_variant(const std::string& name, F&& attempt) {
 
 TEST_CASE("seeded mutations of the nuScenes tables end in success or an error naming the file",
           "[data][nuscenes][mutation]") {
-  const auto world = testing::nuscenes_world_options();
-  const std::string root = testing::write_nuscenes_copy("nuscenes_mutation", world, 56, 32);
+  const std::string root = testing::fresh_copy("nuscenes_mutation");
   const std::string folder = root + "/v1.0-synthetic/";
   const std::vector<std::string> tables = {"scene",  "sample",   "sample_data", "calibrated_sensor",
                                            "sensor", "ego_pose", "log"};

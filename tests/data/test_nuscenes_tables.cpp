@@ -13,23 +13,6 @@ using namespace flexmap;
 using namespace flexmap::data::nuscenes;
 namespace fs = std::filesystem;
 
-namespace {
-
-const std::string& small_copy() {
-  static const std::string root =
-      testing::write_nuscenes_copy("nuscenes_tables", testing::nuscenes_world_options(), 56, 32);
-  return root;
-}
-
-// A copy of the small copy's tables in a fresh folder, for one mutation.
-std::string fresh_copy(const std::string& name) {
-  const std::string dir = testing::temp_dir(name);
-  fs::copy(small_copy() + "/v1.0-synthetic", dir + "/v1.0-synthetic");
-  return dir;
-}
-
-}  // namespace
-
 TEST_CASE("nuScenes tokens are 32 hex digits held in 128 bits", "[data][nuscenes]") {
   const auto t = Token::parse("0123456789abcdefFEDCBA9876543210");
   REQUIRE(t);
@@ -39,10 +22,17 @@ TEST_CASE("nuScenes tokens are 32 hex digits held in 128 bits", "[data][nuscenes
   CHECK_FALSE(Token::parse("0123456789abcdefFEDCBA987654321g"));
   CHECK(*Token::parse(t->str()) == *t);
   CHECK(*Token::parse("") != *t);
+  // The map expansion's UUIDs: the same 128 bits, printed back with their dashes.
+  const auto u = Token::parse("01234567-89ab-cdef-FEDC-BA9876543210");
+  REQUIRE(u);
+  CHECK(*u == *t);
+  CHECK(u->str() == "01234567-89ab-cdef-fedc-ba9876543210");
+  CHECK_FALSE(Token::parse("0123456789-ab-cdef-FEDC-BA9876543210"));
+  CHECK_FALSE(Token::parse("01234567-89ab-cdef-FEDC-BA987654321x"));
 }
 
 TEST_CASE("the tables keep the camera and LIDAR_TOP key frames and the poses they use", "[data][nuscenes]") {
-  const auto t = NuscenesTables::load(small_copy(), "v1.0-synthetic", 2);
+  const auto t = NuscenesTables::load(testing::shared_small_copy(), "v1.0-synthetic", 2);
   CHECK(t.scenes.size() == 3);
   CHECK(t.samples.size() == 9);
   CHECK(t.sensors.size() == 7);
@@ -54,13 +44,13 @@ TEST_CASE("the tables keep the camera and LIDAR_TOP key frames and the poses the
   for (const auto& s : t.sensors) lidar += s.channel == "LIDAR_TOP" && s.modality == "lidar";
   CHECK(lidar == 1);
   // One thread and two give the same rows.
-  const auto one = NuscenesTables::load(small_copy(), "v1.0-synthetic", 1);
+  const auto one = NuscenesTables::load(testing::shared_small_copy(), "v1.0-synthetic", 1);
   REQUIRE(one.key_frames.size() == t.key_frames.size());
   for (size_t i = 0; i < t.key_frames.size(); ++i) CHECK(one.key_frames[i].token == t.key_frames[i].token);
 }
 
 TEST_CASE("sweeps and radar rows are read and dropped", "[data][nuscenes]") {
-  const std::string root = fresh_copy("nuscenes_sweeps");
+  const std::string root = testing::fresh_copy("nuscenes_sweeps");
   const std::string path = root + "/v1.0-synthetic/sample_data.json";
   auto sd = testing::read_json_file(path);
   auto sweep = sd[0];
@@ -76,24 +66,24 @@ TEST_CASE("sweeps and radar rows are read and dropped", "[data][nuscenes]") {
 
 TEST_CASE("table errors name the file and the position", "[data][nuscenes]") {
   SECTION("a missing table") {
-    const std::string root = fresh_copy("nuscenes_missing_table");
+    const std::string root = testing::fresh_copy("nuscenes_missing_table");
     fs::remove(root + "/v1.0-synthetic/ego_pose.json");
     CHECK_THROWS_WITH(NuscenesTables::load(root, "v1.0-synthetic"),
                       Catch::Contains("ego_pose.json") && Catch::Contains("missing table"));
   }
   SECTION("a missing table folder") {
-    CHECK_THROWS_WITH(NuscenesTables::load(small_copy(), "v1.0-trainval"),
+    CHECK_THROWS_WITH(NuscenesTables::load(testing::shared_small_copy(), "v1.0-trainval"),
                       Catch::Contains("v1.0-trainval") && Catch::Contains("data.nuscenes.version"));
   }
   SECTION("truncated JSON") {
-    const std::string root = fresh_copy("nuscenes_truncated");
+    const std::string root = testing::fresh_copy("nuscenes_truncated");
     const std::string path = root + "/v1.0-synthetic/sample_data.json";
     fs::resize_file(path, fs::file_size(path) / 2);
     CHECK_THROWS_WITH(NuscenesTables::load(root, "v1.0-synthetic"),
                       Catch::Contains("sample_data.json: line ") && Catch::Contains("column"));
   }
   SECTION("a field of the wrong type") {
-    const std::string root = fresh_copy("nuscenes_type");
+    const std::string root = testing::fresh_copy("nuscenes_type");
     const std::string path = root + "/v1.0-synthetic/sample.json";
     auto s = testing::read_json_file(path);
     s[2]["timestamp"] = "soon";
@@ -103,7 +93,7 @@ TEST_CASE("table errors name the file and the position", "[data][nuscenes]") {
                           Catch::Contains("\"timestamp\": expected an integer, got string"));
   }
   SECTION("a malformed token") {
-    const std::string root = fresh_copy("nuscenes_token");
+    const std::string root = testing::fresh_copy("nuscenes_token");
     const std::string path = root + "/v1.0-synthetic/scene.json";
     auto s = testing::read_json_file(path);
     s[1]["log_token"] = "not-a-token";
@@ -112,7 +102,7 @@ TEST_CASE("table errors name the file and the position", "[data][nuscenes]") {
                       Catch::Contains("scene.json") && Catch::Contains("'not-a-token' is not a token"));
   }
   SECTION("a missing field") {
-    const std::string root = fresh_copy("nuscenes_field");
+    const std::string root = testing::fresh_copy("nuscenes_field");
     const std::string path = root + "/v1.0-synthetic/ego_pose.json";
     auto s = testing::read_json_file(path);
     s[5].erase("rotation");
@@ -122,7 +112,7 @@ TEST_CASE("table errors name the file and the position", "[data][nuscenes]") {
   }
   SECTION("a duplicate token, in a small table and in a large one") {
     for (const char* table : {"sample", "sample_data", "ego_pose"}) {
-      const std::string root = fresh_copy(std::string("nuscenes_dup_") + table);
+      const std::string root = testing::fresh_copy(std::string("nuscenes_dup_") + table);
       const std::string path = root + "/v1.0-synthetic/" + table + ".json";
       auto s = testing::read_json_file(path);
       auto copy = s[3];
@@ -134,7 +124,7 @@ TEST_CASE("table errors name the file and the position", "[data][nuscenes]") {
     }
   }
   SECTION("not a list") {
-    const std::string root = fresh_copy("nuscenes_not_list");
+    const std::string root = testing::fresh_copy("nuscenes_not_list");
     testing::write_json_file(root + "/v1.0-synthetic/log.json", nlohmann::json::object());
     CHECK_THROWS_WITH(NuscenesTables::load(root, "v1.0-synthetic"),
                       Catch::Contains("log.json: line 1, column 1: expected a list of records"));

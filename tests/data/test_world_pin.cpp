@@ -94,6 +94,6 @@ TEST_CASE("the nuScenes writer's files are pinned for a small world", "[data][sy
   }
   INFO(files.size() << " files, hash " << f.h << "ull");
   CHECK(files.size() == 53u);  // 1600 x 900 images and a LIDAR_TOP point cloud per sample since the reader landed
-  CHECK(f.h == 15569001943906722330ull);
+  CHECK(f.h == 11339356226125277432ull);
   fs::remove_all(root);
 }

@@ -72,32 +72,9 @@ struct RawMap {
 };
 
 void read_raw(json::Stream& s, RawMap& m, int threads) {
-  if (s.peek() != '{') throw json::SyntaxError(s.offset(), "expected a map expansion object");
-  s.expect('{', "expected '{'");
-  std::set<std::string> keys;
-  for (bool first = true;;) {
-    const char c = s.peek();
-    if (c == '}') {
-      s.expect('}', "expected '}'");
-      break;
-    }
-    if (!first) s.expect(',', c == '\0' ? "unexpected end of input, expected ',' or '}'" : "expected ',' or '}'");
-    first = false;
-    s.peek();
-    const uint64_t at = s.offset();
-    const std::string key_text = s.capture_value();
-    json::Cursor k(key_text, at);
-    if (k.peek_type() != json::Type::kString) k.fail("expected a key (a string)");
-    const std::string key = k.read_string();
-    s.expect(':', "expected ':' after an object key");
-    if (!keys.insert(key).second) throw json::SyntaxError(at, "duplicate key \"" + key + "\"");
+  walk_object(s, "a map expansion object", [&](const std::string& key) {
     if (key == "version") {
-      s.peek();
-      const uint64_t vat = s.offset();
-      const std::string text = s.capture_value();
-      json::Cursor v(text, vat);
-      if (v.peek_type() != json::Type::kString) v.fail("\"version\" must be a string");
-      m.version = v.read_string();
+      m.version = read_string_value(s, "version");
       m.have_version = true;
     } else if (key == "node") {
       m.nodes = read_records<NodeRow>(
@@ -158,7 +135,8 @@ void read_raw(json::Stream& s, RawMap& m, int threads) {
     } else {
       s.skip_value();
     }
-  }
+    return true;
+  });
   if (!s.at_end()) throw json::SyntaxError(s.offset(), "unexpected text after the map");
 }
 
@@ -183,6 +161,27 @@ bool map_version_supported(const std::string& version) {
   if (version.size() > 12) return false;
   const long major = std::stol(version.substr(0, dot)), minor = std::stol(version.substr(dot + 1));
   return major > 1 || (major == 1 && minor >= 3);
+}
+
+std::string read_map_version(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw input_error(path, "missing map expansion file");
+  json::Stream s = json::Stream::open_file(path);
+  std::string version;
+  try {
+    // The scan stops at "version"; the members before it are skipped structurally (not parsed).
+    walk_object(s, "a map expansion object", [&](const std::string& key) {
+      if (key != "version") {
+        s.skip_value();
+        return true;
+      }
+      version = read_string_value(s, "version");
+      return false;
+    });
+    return version;
+  } catch (const json::SyntaxError& e) {
+    throw_table_error(s, path, e);
+  }
 }
 
 std::string map_expansion_path(const std::string& root, const std::string& location) {

@@ -45,6 +45,9 @@ class LocationMap {
 
 // The map file of a location: <root>/maps/expansion/<location>.json.
 std::string map_expansion_path(const std::string& root, const std::string& location);
+// The "version" of a map expansion file, read by a structural scan of its top level up to that
+// member ("" when it has none). Throws flexmap::Error naming the file when it is missing or malformed.
+std::string read_map_version(const std::string& path);
 // True for "1.3", "1.10", "2.0"...; false for "1.2", "1.0", malformed text.
 bool map_version_supported(const std::string& version);
 

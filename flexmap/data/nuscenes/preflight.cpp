@@ -4,47 +4,10 @@
 #include <set>
 
 #include "flexmap/core/error.h"
-#include "flexmap/core/json/json_stream.h"
 #include "flexmap/data/nuscenes/map_expansion.h"
 #include "flexmap/data/nuscenes/nuscenes_dataset.h"
-#include "flexmap/data/nuscenes/table_reader.h"
 
 namespace flexmap::data::nuscenes {
-
-std::string read_map_version(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw input_error(path, "missing map expansion file");
-  json::Stream s = json::Stream::open_file(path);
-  try {
-    if (s.peek() != '{') throw json::SyntaxError(s.offset(), "expected a map expansion object");
-    s.expect('{', "expected '{'");
-    for (bool first = true;;) {
-      const char c = s.peek();
-      if (c == '}') return "";
-      if (!first) s.expect(',', "expected ',' or '}'");
-      first = false;
-      s.peek();
-      const uint64_t at = s.offset();
-      const std::string key_text = s.capture_value();
-      json::Cursor k(key_text, at);
-      if (k.peek_type() != json::Type::kString) k.fail("expected a key (a string)");
-      const std::string key = k.read_string();
-      s.expect(':', "expected ':' after an object key");
-      if (key != "version") {
-        s.skip_value();
-        continue;
-      }
-      s.peek();
-      const uint64_t vat = s.offset();
-      const std::string text = s.capture_value();
-      json::Cursor v(text, vat);
-      if (v.peek_type() != json::Type::kString) v.fail("\"version\" must be a string");
-      return v.read_string();
-    }
-  } catch (const json::SyntaxError& e) {
-    throw_table_error(s, path, e);
-  }
-}
 
 PreflightReport preflight(const DataOptions& options) {
   PreflightReport report;

@@ -24,8 +24,4 @@ struct PreflightReport {
 // Checks both splits of `options` (data.nuscenes.train_split and val_split).
 PreflightReport preflight(const DataOptions& options);
 
-// The "version" of a map expansion file, read by a structural scan of its top level ("" when it
-// has none). Throws flexmap::Error naming the file when it is missing or malformed.
-std::string read_map_version(const std::string& path);
-
 }  // namespace flexmap::data::nuscenes

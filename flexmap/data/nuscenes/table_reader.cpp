@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <set>
 
 #include "flexmap/core/error.h"
 
@@ -91,6 +92,39 @@ std::vector<std::vector<double>> RecordReader::number_rows() {
 
 void RecordReader::require(bool seen, const char* name) const {
   if (!seen) throw json::SyntaxError(start_, "record " + std::to_string(index_) + ": missing field \"" + name + "\"");
+}
+
+void walk_object(json::Stream& s, const char* what, const std::function<bool(const std::string& key)>& on_key) {
+  if (s.peek() != '{') throw json::SyntaxError(s.offset(), std::string("expected ") + what);
+  s.expect('{', "expected '{'");
+  std::set<std::string> keys;
+  for (bool first = true;;) {
+    const char c = s.peek();
+    if (c == '}') {
+      s.expect('}', "expected '}'");
+      return;
+    }
+    if (!first) s.expect(',', c == '\0' ? "unexpected end of input, expected ',' or '}'" : "expected ',' or '}'");
+    first = false;
+    s.peek();
+    const uint64_t at = s.offset();
+    const std::string key_text = s.capture_value();
+    json::Cursor k(key_text, at);
+    if (k.peek_type() != json::Type::kString) k.fail("expected a key (a string)");
+    const std::string key = k.read_string();
+    s.expect(':', "expected ':' after an object key");
+    if (!keys.insert(key).second) throw json::SyntaxError(at, "duplicate key \"" + key + "\"");
+    if (!on_key(key)) return;
+  }
+}
+
+std::string read_string_value(json::Stream& s, const char* name) {
+  s.peek();
+  const uint64_t at = s.offset();
+  const std::string text = s.capture_value();
+  json::Cursor v(text, at);
+  if (v.peek_type() != json::Type::kString) v.fail(std::string("\"") + name + "\" must be a string");
+  return v.read_string();
 }
 
 void check_table_exists(const std::string& path) {

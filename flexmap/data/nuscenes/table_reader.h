@@ -60,6 +60,13 @@ class RecordReader {
   std::string key_;
 };
 
+// Walks the members of the object at the stream's position (a map expansion file's top level):
+// on_key(key) must consume the member's value from the stream; it returns false to stop early.
+// A key given twice is a SyntaxError. `what` names the object in "expected <what>".
+void walk_object(json::Stream& stream, const char* what, const std::function<bool(const std::string& key)>& on_key);
+// Reads a string value at the stream's position (`name` words the error).
+std::string read_string_value(json::Stream& stream, const char* name);
+
 // Throws flexmap::Error "<path>: missing table ..." when the file does not exist.
 void check_table_exists(const std::string& path);
 // Turns a json::SyntaxError of `stream` into the flexmap::Error described above.

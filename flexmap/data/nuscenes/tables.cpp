@@ -153,6 +153,22 @@ template <class R> struct TokenRow {
   std::unique_ptr<R> kept;
 };
 
+// Moves the kept records of `rows` to `out`, checks that every row's token is unique (the rows
+// are freed first) and returns the number of rows.
+template <class R> int64_t keep_rows(std::vector<TokenRow<R>>&& rows, std::vector<R>& out, const std::string& path) {
+  const auto count = static_cast<int64_t>(rows.size());
+  std::vector<Token> tokens;
+  tokens.reserve(rows.size());
+  for (auto& row : rows) {
+    tokens.push_back(row.token);
+    if (row.kept) out.push_back(std::move(*row.kept));
+  }
+  rows.clear();
+  rows.shrink_to_fit();
+  check_unique(tokens, path);
+  return count;
+}
+
 }  // namespace
 
 NuscenesTables NuscenesTables::load(const std::string& root, const std::string& version, int threads) {
@@ -219,18 +235,7 @@ NuscenesTables NuscenesTables::load(const std::string& root, const std::string& 
         return true;
       },
       threads);
-  t.stats.sample_data_rows = static_cast<int64_t>(sd_rows.size());
-  {
-    std::vector<Token> tokens;
-    tokens.reserve(sd_rows.size());
-    for (auto& row : sd_rows) {
-      tokens.push_back(row.token);
-      if (row.kept) t.key_frames.push_back(std::move(*row.kept));
-    }
-    sd_rows.clear();
-    sd_rows.shrink_to_fit();
-    check_unique(tokens, sd_path);
-  }
+  t.stats.sample_data_rows = keep_rows(std::move(sd_rows), t.key_frames, sd_path);
   std::unordered_set<Token, TokenHash> needed_poses;
   needed_poses.reserve(t.key_frames.size());
   for (size_t i = 0; i < t.key_frames.size(); ++i) {
@@ -262,18 +267,7 @@ NuscenesTables NuscenesTables::load(const std::string& root, const std::string& 
         return true;
       },
       threads);
-  t.stats.ego_pose_rows = static_cast<int64_t>(pose_rows.size());
-  {
-    std::vector<Token> tokens;
-    tokens.reserve(pose_rows.size());
-    for (auto& row : pose_rows) {
-      tokens.push_back(row.token);
-      if (row.kept) t.ego_poses.push_back(std::move(*row.kept));
-    }
-    pose_rows.clear();
-    pose_rows.shrink_to_fit();
-    check_unique(tokens, pose_path);
-  }
+  t.stats.ego_pose_rows = keep_rows(std::move(pose_rows), t.ego_poses, pose_path);
   t.ego_pose_index = index_of(t.ego_poses, pose_path);
   t.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return t;

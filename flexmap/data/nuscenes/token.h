@@ -1,5 +1,6 @@
 #pragma once
-// nuScenes tokens: 32 lowercase hex digits, held as 128 bits so that millions of them index cheaply.
+// nuScenes tokens, held as 128 bits so that millions of them index cheaply: the v1.0 tables use 32
+// hex digits, the map expansion files UUIDs (8-4-4-4-12 hex digits with dashes).
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -10,11 +11,12 @@ namespace flexmap::data::nuscenes {
 
 struct Token {
   uint64_t hi = 0, lo = 0;
-  bool valid = false;  // false: the empty token "" (no prev / next)
+  bool valid = false;   // false: the empty token "" (no prev / next)
+  bool dashed = false;  // written as a UUID (for str() only; not part of the identity)
 
-  // "" -> the empty token; 32 hex digits (either case) -> the token; anything else -> nullopt.
+  // "" -> the empty token; 32 hex digits or a UUID (either case) -> the token; else nullopt.
   static std::optional<Token> parse(std::string_view text);
-  std::string str() const;  // 32 lowercase hex digits, "" for the empty token
+  std::string str() const;  // lowercase, in the form it was read; "" for the empty token
   bool empty() const { return !valid; }
   bool operator==(const Token& o) const { return hi == o.hi && lo == o.lo && valid == o.valid; }
   bool operator!=(const Token& o) const { return !(*this == o); }

@@ -25,8 +25,11 @@ class MapBuilder {
  public:
   explicit MapBuilder(std::string location) : location_(std::move(location)) {}
 
+  // Map records carry UUIDs (8-4-4-4-12 hex digits), as in the real map expansion files.
   std::string token(const std::string& kind) {
-    return nuscenes_token(location_ + "/" + kind + "/" + std::to_string(counter_++));
+    std::string t = nuscenes_token(location_ + "/" + kind + "/" + std::to_string(counter_++));
+    for (size_t at : {20, 16, 12, 8}) t.insert(at, "-");
+    return t;
   }
   std::vector<std::string> nodes(const Polyline& points) {
     std::vector<std::string> tokens;

@@ -4,7 +4,7 @@
 //   <root>/<version>/{scene,sample,sample_data,calibrated_sensor,sensor,ego_pose,log,map}.json
 //     (v1.0 tables: JSON lists of records with 32-hex tokens, the official field names; empty
 //      category, attribute, visibility, instance, sample_annotation tables so the devkit loads)
-//   <root>/maps/expansion/<location>.json   map expansion v1.3 (node, line, polygon, road_segment,
+//   <root>/maps/expansion/<location>.json   map expansion v1.3 with UUID tokens (node, line, polygon, road_segment,
 //     lane, road_divider, lane_divider, ped_crossing, drivable_area, canvas_edge; other layers empty)
 //   <root>/maps/<map token>.png             drivable-area mask, 0.1 m / px (the devkit's semantic prior)
 //   <root>/samples/<CHANNEL>/<scene>__<CHANNEL>__<timestamp>.jpg   key-frame camera images, at the
