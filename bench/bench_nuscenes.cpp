@@ -11,7 +11,9 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
+#include <mutex>
 #include <random>
 #include <string>
 #include <thread>
@@ -91,14 +93,23 @@ double decode_rate(const std::vector<std::string>& files, int threads, int64_t h
   const size_t total = files.size() * 2;  // two passes
   const auto t0 = Clock::now();
   std::vector<std::thread> pool;
+  std::mutex mutex;
+  std::exception_ptr error;
   for (int t = 0; t < threads; ++t) {
     pool.emplace_back([&] {
-      for (size_t k; (k = next.fetch_add(1)) < total;) {
-        (void)data::load_resized_image(files[k % files.size()], 1600, 900, h, w, reduced, "bench");
+      try {
+        for (size_t k; (k = next.fetch_add(1)) < total;) {
+          (void)data::load_resized_image(files[k % files.size()], 1600, 900, h, w, reduced, "bench");
+        }
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        error = std::current_exception();
+        next = total;
       }
     });
   }
   for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
   return static_cast<double>(total) / std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
@@ -116,7 +127,7 @@ int bench_images(int argc, char** argv) {
     }
     if (files.empty()) throw usage_error("--from " + from + " holds no .jpg file");
   }
-  std::printf("images: %d JPEGs of 1600 x 900, %.0f KB each, %d decoding threads\n", count,
+  std::printf("images: %zu JPEGs of 1600 x 900, %.0f KB each, %d decoding threads\n", files.size(),
               static_cast<double>(std::filesystem::file_size(files[0])) / 1024.0, threads);
   for (const auto& [h, w] : std::vector<std::pair<int64_t, int64_t>>{{294, 518}, {84, 294}}) {
     for (const bool reduced : {false, true}) {
@@ -141,5 +152,8 @@ int main(int argc, char** argv) {
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_nuscenes: error: %s\n", e.what());
     return e.exit_code();
+  } catch (const std::exception& e) {  // a malformed number, a missing --from folder
+    std::fprintf(stderr, "bench_nuscenes: error: %s\n", e.what());
+    return 2;
   }
 }

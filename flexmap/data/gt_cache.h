@@ -9,7 +9,7 @@
 //   u64 elements | u64 points | u64 element offset per sample (+1) | per element: u8 class,
 //   u8 area, i32 source, u64 first point, u64 point count | f64 x, y per point | u64 checksum
 // The settings hash covers what changes the patch elements (patch_size and the extraction code's
-// version); the dataset hash the samples (tokens, reference poses, map files). A cache whose
+// version); the dataset hash the samples (tokens, reference poses, map files' sizes and times). A cache whose
 // stamp differs is stale or foreign: read_gt_cache says why, and the reader rebuilds it. Every
 // count and offset is checked against the file size before use.
 #include <cstdint>

@@ -133,6 +133,15 @@ GeomPtr line_merge_directed(const GeosContext& ctx, const GEOSGeometry* g) {
   return ctx.own(GEOSLineMergeDirected_r(ctx.handle(), g), "LineMergeDirected");
 }
 
+bool is_valid_polygon(const GeosContext& ctx, const Polygon& polygon) {
+  try {
+    const GeomPtr g = make_polygon(ctx, polygon);
+    return ctx.check_predicate(GEOSisValid_r(ctx.handle(), g.get()), "isValid");
+  } catch (const Error&) {
+    return false;  // a ring GEOS cannot even build
+  }
+}
+
 GeomPtr make_valid(const GeosContext& ctx, const GEOSGeometry* g) {
   if (ctx.check_predicate(GEOSisValid_r(ctx.handle(), g), "isValid"))
     return ctx.own(GEOSGeom_clone_r(ctx.handle(), g), "clone");

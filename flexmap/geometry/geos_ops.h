@@ -29,6 +29,10 @@ GeomPtr intersection(const GeosContext& ctx, const GEOSGeometry* a, const GEOSGe
 GeomPtr unary_union(const GeosContext& ctx, const GEOSGeometry* g);
 // Joins lines that meet end-to-start at nodes of degree 2, keeping each line's direction.
 GeomPtr line_merge_directed(const GeosContext& ctx, const GEOSGeometry* g);
+// True when the polygon (closed rings, >= 4 points each) is valid in the OGC sense, as shapely's
+// `is_valid`: no self-intersection, holes inside the shell and not crossing it. Degenerate rings
+// (fewer than 4 points, non-finite coordinates) are not valid.
+bool is_valid_polygon(const GeosContext& ctx, const Polygon& polygon);
 // `g` itself (a clone) when valid, else GEOSMakeValid's repair.
 GeomPtr make_valid(const GeosContext& ctx, const GEOSGeometry* g);
 

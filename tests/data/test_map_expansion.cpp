@@ -80,6 +80,21 @@ TEST_CASE("the map expansion gives MapTR's layers", "[data][nuscenes]") {
   fs::remove_all(dir);
 }
 
+TEST_CASE("invalid polygons and empty holes are left out, as MapTR and the devkit do", "[data][nuscenes]") {
+  const std::string dir = testing::temp_dir("map_expansion_invalid");
+  auto m = small_map("1.3");
+  // A bow-tie lane (self-intersecting: not valid in shapely) and an empty hole of the road segment.
+  m["polygon"].push_back(
+      {{"token", tok(202)}, {"exterior_node_tokens", {tok(0), tok(2), tok(1), tok(3)}}, {"holes", json::array()}});
+  m["lane"].push_back({{"token", tok(307)}, {"polygon_token", tok(202)}});
+  m["polygon"][0]["holes"].push_back({{"node_tokens", json::array()}});
+  const auto map = LocationMap::load(write_map(dir, m));
+  CHECK(map.invalid_polygons() == 1);
+  REQUIRE(map.layers().road_surfaces.size() == 2);  // the segment and the valid lane
+  CHECK(map.layers().road_surfaces[0].holes.size() == 1);
+  fs::remove_all(dir);
+}
+
 TEST_CASE("the map expansion of the synthetic world reads back with every layer", "[data][nuscenes]") {
   const auto world = testing::nuscenes_world_options();
   const data::synthetic::SyntheticDataset d(world, data::Split::kTrain);
@@ -88,8 +103,9 @@ TEST_CASE("the map expansion of the synthetic world reads back with every layer"
   const auto map = LocationMap::load(write_map(dir, data::synthetic::map_expansion_json(scene.network, "x")));
   CHECK(map.layers().dividers.size() == scene.layers.dividers.size());
   CHECK(map.layers().crossings.size() == scene.layers.crossings.size());
-  // road_segment and lane polygons: the road surfaces plus one polygon per lane.
+  // road_segment and lane polygons: the road surfaces plus one polygon per lane, all valid.
   CHECK(map.layers().road_surfaces.size() > scene.layers.road_surfaces.size());
+  CHECK(map.invalid_polygons() == 0);
   fs::remove_all(dir);
 }
 

@@ -4,8 +4,12 @@
 #include <set>
 #include <unordered_map>
 
+#include <spdlog/spdlog.h>
+
 #include "flexmap/core/error.h"
 #include "flexmap/data/nuscenes/table_reader.h"
+#include "flexmap/geometry/geos_context.h"
+#include "flexmap/geometry/geos_ops.h"
 
 namespace flexmap::data::nuscenes {
 namespace {
@@ -235,11 +239,26 @@ LocationMap LocationMap::load(const std::string& path, int threads) {
       throw input_error(path, layer + " " + ref.token.str() + " refers to an unknown polygon " + ref.target.str());
     }
     const std::string what = "polygon " + ref.target.str();
-    if (it->second->exterior.size() < 3) throw input_error(path, what + " has fewer than 3 exterior nodes");
     geometry::Polygon out;
     out.exterior = geometry::close_ring(points(it->second->exterior, what));
-    for (const auto& h : it->second->holes) out.holes.push_back(geometry::close_ring(points(h, what + " (a hole)")));
+    // As the devkit's extract_polygon: only non-empty holes.
+    for (const auto& h : it->second->holes) {
+      if (!h.empty()) out.holes.push_back(geometry::close_ring(points(h, what + " (a hole)")));
+    }
     return out;
+  };
+  // As MapTR's map explorer: a polygon that is not valid (shapely's is_valid) is left out.
+  const geometry::GeosContext& geos = geometry::thread_geos_context();
+  int64_t invalid = 0;
+  auto add_polygon = [&](const RefRow& ref, const std::string& layer, std::vector<geometry::Polygon>& to,
+                         std::vector<Box>& boxes) {
+    geometry::Polygon p = polygon(ref, layer);
+    if (p.exterior.size() < 4 || !geometry::is_valid_polygon(geos, p)) {
+      ++invalid;
+      return;
+    }
+    boxes.push_back(box_of(p.exterior));
+    to.push_back(std::move(p));
   };
   LocationMap map;
   map.version_ = raw.version;
@@ -256,16 +275,14 @@ LocationMap LocationMap::load(const std::string& path, int threads) {
       map.layers_.dividers.push_back(std::move(line));
     }
   }
-  for (const auto& ref : raw.ped_crossing) {
-    map.layers_.crossings.push_back(polygon(ref, "ped_crossing"));
-    map.crossing_boxes_.push_back(box_of(map.layers_.crossings.back().exterior));
-  }
+  for (const auto& ref : raw.ped_crossing) add_polygon(ref, "ped_crossing", map.layers_.crossings, map.crossing_boxes_);
   for (const auto* layer : {&raw.road_segment, &raw.lane}) {
     for (const auto& ref : *layer) {
-      map.layers_.road_surfaces.push_back(polygon(ref, layer == &raw.lane ? "lane" : "road_segment"));
-      map.surface_boxes_.push_back(box_of(map.layers_.road_surfaces.back().exterior));
+      add_polygon(ref, layer == &raw.lane ? "lane" : "road_segment", map.layers_.road_surfaces, map.surface_boxes_);
     }
   }
+  map.invalid_polygons_ = invalid;
+  if (invalid > 0) spdlog::info("{}: {} invalid polygons left out (as MapTR does)", path, invalid);
   return map;
 }
 

@@ -5,6 +5,8 @@
 //   crossings     the ped_crossing polygons (unioned later, in the pipeline);
 //   road surfaces the road_segment and the lane polygons, holes included; the pipeline unites them
 //                 and cuts the union's exterior and hole rings into boundaries.
+// As MapTR's map explorer, a polygon that is not valid (shapely's is_valid: self-intersecting,
+// degenerate) is left out, and, as the devkit's extract_polygon, so are empty holes.
 // drivable_area is not used (MapTR does not), nor road_block (unreliable in two locations).
 // The file is streamed (json::Stream): only nodes, lines and polygons are kept, then resolved.
 #include <string>
@@ -28,11 +30,12 @@ class LocationMap {
  public:
   // Reads one map expansion file. Throws flexmap::Error (kInput, naming the file) when it is
   // missing, malformed (line and column), older than 1.3, or refers to a node, line or polygon it
-  // does not have.
+  // does not have. Runs on the calling thread's GEOS context (validity checks).
   static LocationMap load(const std::string& path, int threads = 2);
 
   const std::string& version() const { return version_; }
   const geometry::MapLayers& layers() const { return layers_; }
+  int64_t invalid_polygons() const { return invalid_polygons_; }  // left out
   // The elements whose bounding boxes meet `region` (global frame), in file order per layer:
   // the map around a sample (the GT pipeline clips them to the patch).
   geometry::MapLayers query(const Box& region) const;
@@ -41,6 +44,7 @@ class LocationMap {
   std::string version_;
   geometry::MapLayers layers_;
   std::vector<Box> divider_boxes_, crossing_boxes_, surface_boxes_;
+  int64_t invalid_polygons_ = 0;
 };
 
 // The map file of a location: <root>/maps/expansion/<location>.json.

@@ -24,7 +24,8 @@ const std::vector<std::string>& rig_channels();
 std::vector<std::string> configured_channels(const DataOptions& options);
 // The scene names of a split (data.nuscenes.train_split / val_split in data.nuscenes.split_file).
 std::vector<std::string> split_scenes(const DataOptions& options, Split split);
-// The tables of data.nuscenes.root / version, read once per process while someone holds them.
+// The tables of data.nuscenes.root / version, read once per process while someone holds them
+// (each NuscenesDataset does, so the train and val datasets share one load).
 std::shared_ptr<const NuscenesTables> shared_tables(const DataOptions& options);
 // Throws flexmap::Error (kInput) listing the first problems of `index` and their count.
 void throw_if_problems(const SplitIndex& index, const std::string& split);
@@ -44,6 +45,7 @@ class NuscenesDataset : public Dataset {
   Sample load(int64_t index, const SampleRequest& request) const override;
 
  private:
+  std::shared_ptr<const NuscenesTables> tables_;  // shared with the other split's dataset
   SplitIndex index_;
   SceneLayout layout_;
   GtCache cache_;

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <system_error>
 #include <thread>
 
 #include <spdlog/spdlog.h>
@@ -17,7 +18,7 @@ namespace flexmap::data::nuscenes {
 namespace {
 
 // Bumped whenever the extraction (map_expansion.cpp, map_elements.cpp) changes its output.
-constexpr uint64_t kExtractionVersion = 1;
+constexpr uint64_t kExtractionVersion = 2;  // 2: invalid polygons and empty holes left out
 
 // The global-frame box around a sample that holds its patch at any rotation, with the margin
 // the boundary cut uses (map_elements.h).
@@ -40,12 +41,16 @@ GtCacheStamp gt_cache_stamp(const SplitIndex& index, const std::string& root, co
     h.add(s.reference_to_global.rotation.data(), 9 * sizeof(double));
     h.add(s.reference_to_global.translation.data(), 3 * sizeof(double));
   }
-  std::map<std::string, uint64_t> sizes;
+  // Each map file by size and modification time (an edited map makes the cache stale).
+  std::map<std::string, std::pair<uint64_t, int64_t>> files;
   for (const auto& loc : index.scene_locations) {
     std::error_code ec;
-    sizes[loc] = std::filesystem::file_size(map_expansion_path(root, loc), ec);
+    const std::string path = map_expansion_path(root, loc);
+    const auto size = std::filesystem::file_size(path, ec);
+    const auto time = std::filesystem::last_write_time(path, ec);
+    files[loc] = {ec ? 0 : size, ec ? 0 : static_cast<int64_t>(time.time_since_epoch().count())};
   }
-  for (const auto& [loc, size] : sizes) h.add(loc).value(size);
+  for (const auto& [loc, f] : files) h.add(loc).value(f.first).value(f.second);
   stamp.dataset_hash = h.digest();
   return stamp;
 }
@@ -94,7 +99,11 @@ GtCache build_gt_cache(const SplitIndex& index, const std::string& root, const g
       }
     };
     std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(work, false);
+    try {
+      for (int t = 1; t < threads; ++t) pool.emplace_back(work, false);
+    } catch (const std::system_error&) {
+      // Fewer threads than asked for: the ones started and this one do the work.
+    }
     work(true);
     for (auto& t : pool) t.join();
     progress.set_done(done.load());

@@ -12,7 +12,7 @@ namespace flexmap::data::nuscenes {
 PreflightReport preflight(const DataOptions& options) {
   PreflightReport report;
   const auto& n = options.nuscenes();
-  std::shared_ptr<const NuscenesTables> tables;
+  auto& tables = report.tables;
   try {
     tables = shared_tables(options);
     report.table_seconds = tables->stats.seconds;

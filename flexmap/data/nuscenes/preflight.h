@@ -3,6 +3,7 @@
 // the first — tables that do not load, tables that do not reference each other (nuscenes_index.h),
 // split-list scenes the tables lack, missing map locations, map versions before 1.3, missing
 // image files of the configured channels.
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,7 @@ struct PreflightReport {
   int64_t images_checked = 0;
   int64_t maps_checked = 0;
   double table_seconds = 0;
+  std::shared_ptr<const NuscenesTables> tables;  // kept, so that the datasets built next reuse them
 };
 
 // Checks both splits of `options` (data.nuscenes.train_split and val_split).

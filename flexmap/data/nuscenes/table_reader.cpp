@@ -26,7 +26,7 @@ Token RecordReader::token() {
   const auto t = Token::parse(text);
   if (!t) {
     throw json::SyntaxError(at, "record " + std::to_string(index_) + ": field \"" + key_ + "\": '" +
-                                    text.substr(0, 40) + "' is not a token (32 hex digits)");
+                                    text.substr(0, 40) + "' is not a token (32 hex digits, or a UUID in a map file)");
   }
   return *t;
 }

@@ -10,6 +10,7 @@
 // ("record 12: field \"timestamp\": expected an integer").
 #include <cstdint>
 #include <deque>
+#include <exception>
 #include <functional>
 #include <future>
 #include <string>
@@ -95,24 +96,35 @@ std::vector<Row> read_records(json::Stream& stream, const Parse& parse, int thre
     throw json::SyntaxError(stream.offset(), "expected a list of records");
   }
   std::deque<std::future<std::vector<Row>>> in_flight;
+  std::exception_ptr parse_error;  // the first in file order (chunks are collected in order)
   auto collect = [&] {
     auto next = std::move(in_flight.front());
     in_flight.pop_front();
-    append(next.get());
+    try {
+      auto part = next.get();
+      if (!parse_error) append(std::move(part));
+    } catch (...) {
+      if (!parse_error) parse_error = std::current_exception();
+    }
   };
+  struct Stop {};  // ends the scan after a parse error
   try {
     stream.stream_array([&](json::ArrayChunk&& chunk) {
       if (threads <= 1) return append(parse_chunk(chunk));
       in_flight.push_back(
           std::async(std::launch::async, [&parse_chunk, c = std::move(chunk)] { return parse_chunk(c); }));
       while (in_flight.size() > static_cast<size_t>(threads)) collect();
+      if (parse_error) throw Stop{};
     });
-    while (!in_flight.empty()) collect();
+  } catch (const Stop&) {
   } catch (...) {
-    // The first problem in file order: the records cut before a scan error are parsed first.
+    // A scan error comes after the records cut before it: their problems come first.
     while (!in_flight.empty()) collect();
+    if (parse_error) std::rethrow_exception(parse_error);
     throw;
   }
+  while (!in_flight.empty()) collect();
+  if (parse_error) std::rethrow_exception(parse_error);
   return rows;
 }
 
