@@ -63,8 +63,8 @@ void throw_if_problems(const SplitIndex& index, const std::string& split) {
 NuscenesDataset::NuscenesDataset(DataOptions options, Split split, bool show_progress)
     : Dataset(std::move(options), split) {
   const auto& n = this->options().nuscenes();
-  tables_ = shared_tables(this->options());
-  index_ = index_split(*tables_, split_scenes(this->options(), split), configured_channels(this->options()));
+  index_ = index_split(*shared_tables(this->options()), split_scenes(this->options(), split),
+                       configured_channels(this->options()));
   throw_if_problems(index_, split_name(split));
   if (index_.samples.empty()) {
     throw input_error("nuScenes " + std::string(split_name(split)),

@@ -25,7 +25,9 @@ std::vector<std::string> configured_channels(const DataOptions& options);
 // The scene names of a split (data.nuscenes.train_split / val_split in data.nuscenes.split_file).
 std::vector<std::string> split_scenes(const DataOptions& options, Split split);
 // The tables of data.nuscenes.root / version, read once per process while someone holds them
-// (each NuscenesDataset does, so the train and val datasets share one load).
+// (flexmap_prepare keeps its preflight's load for the datasets it builds next). A dataset keeps
+// only its index: holding the tables (0.5 GiB for v1.0-trainval) in every training process would
+// cost more than reading them again (6 s).
 std::shared_ptr<const NuscenesTables> shared_tables(const DataOptions& options);
 // Throws flexmap::Error (kInput) listing the first problems of `index` and their count.
 void throw_if_problems(const SplitIndex& index, const std::string& split);
@@ -45,7 +47,6 @@ class NuscenesDataset : public Dataset {
   Sample load(int64_t index, const SampleRequest& request) const override;
 
  private:
-  std::shared_ptr<const NuscenesTables> tables_;  // shared with the other split's dataset
   SplitIndex index_;
   SceneLayout layout_;
   GtCache cache_;
