@@ -22,7 +22,7 @@ using namespace flexmap;
 namespace fs = std::filesystem;
 
 // The val split's GT of every configured camera at the evaluation's point count, as a result file.
-void write_ground_truth(const data::Dataset& dataset, const std::string& path, const std::string& root) {
+void write_ground_truth(const data::nuscenes::NuscenesDataset& dataset, const std::string& path) {
   eval::ResultFile file;
   file.meta.bev_range = dataset.options().gt().bev_range();
   const std::string folder = fs::path(path).parent_path().string();
@@ -34,10 +34,10 @@ void write_ground_truth(const data::Dataset& dataset, const std::string& path, c
     request.with_images = false;
     request.num_points = dataset.options().gt().eval_num_points();
     const data::Sample sample = dataset.sample(i, request);
-    const auto& index = dynamic_cast<const data::nuscenes::NuscenesDataset&>(dataset).index();
     for (size_t v = 0; v < sample.views.size(); ++v) {
       eval::ResultFrame frame = inference::ground_truth_frame(sample, sample.views[v]);
-      frame.image = fs::relative(fs::absolute(root + "/" + index.samples[static_cast<size_t>(i)].cameras[v].filename),
+      frame.image = fs::relative(fs::absolute(dataset.root() + "/" +
+                                              dataset.index().samples[static_cast<size_t>(i)].cameras[v].filename),
                                  fs::absolute(folder))
                         .generic_string();
       file.frames.push_back(std::move(frame));
@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
       for (const auto& p : report.problems) std::fprintf(stderr, "problem: %s\n", p.str().c_str());
       throw input_error(n.root(), std::to_string(report.problems.size()) + " problem(s) found (listed above)");
     }
-    std::shared_ptr<const data::Dataset> val;
+    std::shared_ptr<const data::nuscenes::NuscenesDataset> val;
     for (const data::Split split : {data::Split::kTrain, data::Split::kVal}) {
       auto d = std::make_shared<const data::nuscenes::NuscenesDataset>(options, split);
       spdlog::info("GT cache {}: {} samples, {} elements", data::split_name(split), d->size(),
@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
     }
     if (!ctx.cli.flag("skip-ground-truth")) {
       const std::string path = n.cache_folder() + "/ground_truth_" + n.val_split() + ".json";
-      write_ground_truth(*val, path, n.root());
+      write_ground_truth(*val, path);
       spdlog::info("wrote {}", path);
       std::printf("%s\n", path.c_str());
     }

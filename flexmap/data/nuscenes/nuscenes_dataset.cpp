@@ -12,8 +12,7 @@
 namespace flexmap::data::nuscenes {
 
 const std::vector<std::string>& rig_channels() {
-  static const std::vector<std::string> channels = {"CAM_FRONT", "CAM_FRONT_LEFT", "CAM_FRONT_RIGHT",
-                                                    "CAM_BACK",  "CAM_BACK_LEFT",  "CAM_BACK_RIGHT"};
+  static const std::vector<std::string> channels = nuscenes_camera_configs().at("all6");  // the rig order
   return channels;
 }
 

@@ -12,11 +12,13 @@ void RecordReader::fail_here(const std::string& message) const {
   throw json::SyntaxError(c_.offset(), "record " + std::to_string(index_) + ": " + message);
 }
 
+void RecordReader::fail_field(uint64_t at, const std::string& message) const {
+  throw json::SyntaxError(at, "record " + std::to_string(index_) + ": field \"" + key_ + "\": " + message);
+}
+
 void RecordReader::expect(json::Type type, const char* what) {
   const json::Type t = c_.peek_type();
-  if (t != type) {
-    fail_here("field \"" + key_ + "\": expected " + what + ", got " + json::type_name(t));
-  }
+  if (t != type) fail_field(c_.offset(), std::string("expected ") + what + ", got " + json::type_name(t));
 }
 
 Token RecordReader::token() {
@@ -24,10 +26,7 @@ Token RecordReader::token() {
   const uint64_t at = c_.offset();
   const std::string text = c_.read_string();
   const auto t = Token::parse(text);
-  if (!t) {
-    throw json::SyntaxError(at, "record " + std::to_string(index_) + ": field \"" + key_ + "\": '" +
-                                    text.substr(0, 40) + "' is not a token (32 hex digits, or a UUID in a map file)");
-  }
+  if (!t) fail_field(at, "'" + text.substr(0, 40) + "' is not a token (32 hex digits, or a UUID in a map file)");
   return *t;
 }
 
@@ -49,7 +48,7 @@ int64_t RecordReader::integer() {
   const uint64_t at = c_.offset();
   const json::Number n = c_.read_number();
   if (!n.fits_int64) {
-    throw json::SyntaxError(at, "record " + std::to_string(index_) + ": field \"" + key_ + "\": expected an integer");
+    fail_field(at, "expected an integer");
   }
   return n.integer;
 }
@@ -64,7 +63,7 @@ double RecordReader::number() {
   const uint64_t at = c_.offset();
   const double v = c_.read_number().value;
   if (!std::isfinite(v)) {
-    throw json::SyntaxError(at, "record " + std::to_string(index_) + ": field \"" + key_ + "\": not a finite number");
+    fail_field(at, "not a finite number");
   }
   return v;
 }
@@ -76,8 +75,7 @@ std::vector<double> RecordReader::numbers(size_t expected) {
   c_.begin_array();
   for (bool first = true; c_.next_element(first);) out.push_back(number());
   if (expected > 0 && out.size() != expected) {
-    throw json::SyntaxError(at, "record " + std::to_string(index_) + ": field \"" + key_ + "\": expected " +
-                                    std::to_string(expected) + " numbers, got " + std::to_string(out.size()));
+    fail_field(at, "expected " + std::to_string(expected) + " numbers, got " + std::to_string(out.size()));
   }
   return out;
 }

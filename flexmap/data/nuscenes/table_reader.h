@@ -54,6 +54,8 @@ class RecordReader {
   [[noreturn]] void fail_here(const std::string& message) const;
 
  private:
+  // "record N: field \"<key>\": <message>" at the absolute offset `at`.
+  [[noreturn]] void fail_field(uint64_t at, const std::string& message) const;
   void expect(json::Type type, const char* what);
   json::Cursor& c_;
   size_t index_;
