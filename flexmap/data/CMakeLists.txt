@@ -22,6 +22,11 @@ flexmap_area(data
     nuscenes/nuscenes_gt.cpp
     nuscenes/nuscenes_dataset.cpp
     nuscenes/preflight.cpp
+    av2/flatbuffer.cpp
+    av2/lz4_frame.cpp
+    av2/arrow_table.cpp
+    av2/arrow_reader.cpp
+    av2/arrow_writer.cpp
   DEPS
-    flexmap_geometry flexmap_core opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json
+    flexmap_geometry flexmap_core opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json PkgConfig::LZ4
 )

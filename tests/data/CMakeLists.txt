@@ -18,4 +18,6 @@ flexmap_test(data
   test_nuscenes_index.cpp
   test_nuscenes_dataset.cpp
   test_nuscenes_mutation.cpp
+  test_arrow.cpp
+  test_arrow_mutation.cpp
 )
