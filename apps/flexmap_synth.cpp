@@ -10,6 +10,7 @@
 
 #include "flexmap/app/app.h"
 #include "flexmap/core/error.h"
+#include "flexmap/data/synthetic/av2_writer.h"
 #include "flexmap/data/synthetic/nuscenes_writer.h"
 #include "flexmap/data/synthetic/sample_drawing.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
@@ -54,7 +55,7 @@ std::vector<std::string> parse_cameras(const data::DataOptions& options, const s
 int main(int argc, char** argv) {
   AppSpec spec{"flexmap_synth",
                "Draw synthetic samples (camera images + view-frame GT in BEV, PNG) or write the synthetic "
-               "dataset in nuScenes on-disk format.",
+               "dataset in nuScenes or Argoverse 2 on-disk format.",
                /*uses_config=*/true,
                {}};
   spec.options = {
@@ -64,7 +65,9 @@ int main(int argc, char** argv) {
       {"output", "DIR", "folder for the PNGs (default: <work dir>/synthetic)", false},
       {"row-height", "PX", "height of one camera row in the PNG (default 256)", false},
       {"nuscenes", "DIR", "write the dataset in nuScenes format to DIR instead of drawing", false},
-      {"scenes", "N", "with --nuscenes: scenes per split (default: all of the config's)", false},
+      {"av2", "DIR", "write the dataset in Argoverse 2 layout to DIR instead of drawing", false},
+      {"scenes", "N", "with --nuscenes / --av2: scenes per split (default: all of the config's)", false},
+      {"image-scale", "K", "with --av2: the written images are data.image_size x K (default 2)", false},
       {"version", "NAME", "with --nuscenes: the table folder (default v1.0-synthetic)", false},
       {"image-size", "WxH", "with --nuscenes: the written image size (default 1600x900, as nuScenes)", false}};
   return run_app(spec, argc, argv, [](AppContext& ctx) {
@@ -82,6 +85,16 @@ int main(int argc, char** argv) {
       }
       const auto summary = write_nuscenes(options, w);
       std::printf("wrote %lld scenes, %lld samples, %lld images to %s\n", static_cast<long long>(summary.scenes),
+                  static_cast<long long>(summary.samples), static_cast<long long>(summary.images), dir->c_str());
+      return 0;
+    }
+    if (const auto dir = ctx.cli.value("av2")) {
+      Av2WriteOptions w;
+      w.root = *dir;
+      if (const auto n = ctx.cli.value("scenes")) w.max_scenes = parse_count(*n, "scenes");
+      if (const auto k = ctx.cli.value("image-scale")) w.image_scale = parse_count(*k, "image-scale");
+      const auto summary = write_av2(options, w);
+      std::printf("wrote %lld logs, %lld samples, %lld images to %s\n", static_cast<long long>(summary.logs),
                   static_cast<long long>(summary.samples), static_cast<long long>(summary.images), dir->c_str());
       return 0;
     }

@@ -8,12 +8,15 @@ flexmap_area(data
     synthetic/synthetic_dataset.cpp
     synthetic/sample_drawing.cpp
     synthetic/nuscenes_writer.cpp
+    synthetic/av2_writer.cpp
     scene_layout.cpp
     dataset.cpp
+    dataset_index.cpp
     dataset_factory.cpp
     batch_sampler.cpp
     image_loader.cpp
     gt_cache.cpp
+    gt_cache_build.cpp
     nuscenes/token.cpp
     nuscenes/table_reader.cpp
     nuscenes/tables.cpp
@@ -27,6 +30,12 @@ flexmap_area(data
     av2/arrow_table.cpp
     av2/arrow_reader.cpp
     av2/arrow_writer.cpp
+    av2/log_reader.cpp
+    av2/map_archive.cpp
+    av2/av2_map_gt.cpp
+    av2/av2_index.cpp
+    av2/av2_gt.cpp
+    av2/av2_dataset.cpp
   DEPS
     flexmap_geometry flexmap_core opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json PkgConfig::LZ4
 )

@@ -9,6 +9,7 @@
 #include <torch/arg.h>
 
 #include "flexmap/core/config_fields.h"
+#include "flexmap/data/av2/av2_options.h"
 #include "flexmap/data/nuscenes/nuscenes_options.h"
 #include "flexmap/data/synthetic/synthetic_options.h"
 #include "flexmap/geometry/gt_options.h"
@@ -38,10 +39,11 @@ struct DataOptions {
   TORCH_ARG(CameraConfigMap, camera_configs) = nuscenes_camera_configs();
   TORCH_ARG(SyntheticOptions, synthetic) = {};  // the built-in world (dataset: synthetic)
   TORCH_ARG(NuscenesOptions, nuscenes) = {};    // dataset: nuscenes
+  TORCH_ARG(Av2Options, av2) = {};              // dataset: av2
 
  public:
   template <class V> void visit(V& v) {
-    FLEXMAP_FIELDS(v, dataset, image_size, gt, camera_configs, synthetic, nuscenes)
+    FLEXMAP_FIELDS(v, dataset, image_size, gt, camera_configs, synthetic, nuscenes, av2)
     check_choice(v, "dataset", dataset(), {"synthetic", "nuscenes", "av2"});
     v.check(image_size().size() == 2, "image_size", "must be [H, W]");
     v.check(image_size().size() == 2 && image_size()[0] > 0 && image_size()[0] % 14 == 0 && image_size()[1] > 0 &&

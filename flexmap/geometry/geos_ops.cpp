@@ -129,6 +129,31 @@ GeomPtr unary_union(const GeosContext& ctx, const GEOSGeometry* g) {
   return ctx.own(GEOSUnaryUnion_r(ctx.handle(), g), "UnaryUnion");
 }
 
+GeomPtr buffer_flat(const GeosContext& ctx, const GEOSGeometry* g, double distance) {
+  return ctx.own(GEOSBufferWithStyle_r(ctx.handle(), g, distance, 16, GEOSBUF_CAP_FLAT, GEOSBUF_JOIN_MITRE, 5.0),
+                 "BufferWithStyle");
+}
+
+GeomPtr simplify_preserving(const GeosContext& ctx, const GEOSGeometry* g, double tolerance) {
+  return ctx.own(GEOSTopologyPreserveSimplify_r(ctx.handle(), g, tolerance), "TopologyPreserveSimplify");
+}
+
+GeomPtr minimum_rotated_rectangle(const GeosContext& ctx, const GEOSGeometry* g) {
+  return ctx.own(GEOSMinimumRotatedRectangle_r(ctx.handle(), g), "MinimumRotatedRectangle");
+}
+
+double area(const GeosContext& ctx, const GEOSGeometry* g) {
+  double a = 0;
+  if (!GEOSArea_r(ctx.handle(), g, &a)) throw runtime_error("GEOS", "Area failed");
+  return a;
+}
+
+bool intersects(const GeosContext& ctx, const GEOSGeometry* a, const GEOSGeometry* b) {
+  const char r = GEOSIntersects_r(ctx.handle(), a, b);
+  if (r == 2) throw runtime_error("GEOS", "Intersects failed");
+  return r == 1;
+}
+
 GeomPtr line_merge_directed(const GeosContext& ctx, const GEOSGeometry* g) {
   return ctx.own(GEOSLineMergeDirected_r(ctx.handle(), g), "LineMergeDirected");
 }

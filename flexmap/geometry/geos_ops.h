@@ -47,6 +47,16 @@ std::vector<Polyline> clip_line(const GeosContext& ctx, const Polyline& line, co
 // ring (self-intersecting) is repaired with make_valid first. Degenerate (zero-area) parts dropped.
 std::vector<Polyline> clip_area(const GeosContext& ctx, const Polygon& polygon, const GEOSGeometry* clip);
 
+// Buffer of a line by `distance` with flat ends and mitred joins (shapely's cap_style=FLAT,
+// join_style=MITRE), as MapTRv2 buffers dividers before comparing them.
+GeomPtr buffer_flat(const GeosContext& ctx, const GEOSGeometry* g, double distance);
+// Douglas-Peucker simplification that keeps the topology (shapely's simplify(preserve_topology=True)).
+GeomPtr simplify_preserving(const GeosContext& ctx, const GEOSGeometry* g, double tolerance);
+// The minimum-area rotated rectangle around g.
+GeomPtr minimum_rotated_rectangle(const GeosContext& ctx, const GEOSGeometry* g);
+double area(const GeosContext& ctx, const GEOSGeometry* g);
+bool intersects(const GeosContext& ctx, const GEOSGeometry* a, const GEOSGeometry* b);
+
 // Union of polygons (each repaired if invalid) as a list of disjoint polygons with holes.
 std::vector<Polygon> union_polygons(const GeosContext& ctx, const std::vector<Polygon>& polygons);
 

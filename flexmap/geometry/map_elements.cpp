@@ -104,7 +104,7 @@ std::vector<MapElement> build_patch_elements(const MapLayers& layers, const Rigi
     }
   }
 
-  // Ped crossings: clipped as areas, then the union of overlapping ones.
+  // Ped crossings: clipped as areas, then the union of overlapping ones (unless merged already).
   std::vector<Polygon> crossings;
   for (size_t i = 0; i < layers.crossings.size(); ++i) {
     const Polygon& polygon = layers.crossings[i];
@@ -114,7 +114,8 @@ std::vector<MapElement> build_patch_elements(const MapLayers& layers, const Rigi
       crossings.push_back(Polygon{std::move(ring), {}});
     }
   }
-  for (Polygon& part : union_polygons(ctx, crossings)) {
+  const std::vector<Polygon> parts = layers.crossings_merged ? std::move(crossings) : union_polygons(ctx, crossings);
+  for (const Polygon& part : parts) {
     out.push_back(MapElement{kPedCrossing, oriented(remove_duplicates(part.exterior), true), true, -1});
   }
 

@@ -4,8 +4,9 @@
 //
 // As MapTR's VectorizedLocalMap:
 //   - dividers: each divider line clipped as a line to the patch;
-//   - ped crossings: each crossing polygon clipped to the patch, overlapping ones unioned, and the
-//     exterior ring of every union part kept as a closed ring (holes dropped);
+//   - ped crossings: each crossing polygon clipped to the patch, overlapping ones unioned (unless
+//     MapLayers::crossings_merged), and the exterior ring of every part kept as a closed ring
+//     (holes dropped);
 //   - boundaries: the union of the road-surface polygons; its exterior and interior rings are
 //     clipped as lines, so the patch edge never becomes a boundary.
 // The map is 2D: heights are dropped and global -> ego uses the ego's x, y and yaw only (MapTR's
@@ -33,6 +34,9 @@ struct MapLayers {
   std::vector<Polyline> dividers;      // lane and road dividers (lines)
   std::vector<Polygon> crossings;      // pedestrian crossing polygons
   std::vector<Polygon> road_surfaces;  // nuScenes road_segment + lane, AV2 drivable_area
+  // false: overlapping crossings are unioned in step 1 (MapTR on nuScenes); true: the dataset has
+  // merged them already and each is its own element (AV2: MapTRv2 unions only parallel ones).
+  bool crossings_merged = false;
 };
 
 // One class-tagged element. The frame is the one the producing function states.

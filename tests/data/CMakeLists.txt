@@ -20,4 +20,6 @@ flexmap_test(data
   test_nuscenes_mutation.cpp
   test_arrow.cpp
   test_arrow_mutation.cpp
+  test_av2_log.cpp
+  test_av2_dataset.cpp
 )

@@ -63,6 +63,6 @@ TEST_CASE("image errors name the sample and the file", "[data]") {
   const std::string small = dir + "/small.jpg";
   cv::imwrite(small, cv::Mat(450, 800, CV_8UC3, cv::Scalar(1, 2, 3)));
   CHECK_THROWS_WITH(load_resized_image(small, 1600, 900, 294, 518, false, "s"),
-                    Catch::Contains("image is 800 x 450, the tables say 1600 x 900"));
+                    Catch::Contains("image is 800 x 450, expected 1600 x 900"));
   fs::remove_all(dir);
 }

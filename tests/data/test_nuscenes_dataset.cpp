@@ -11,6 +11,7 @@
 #include "flexmap/data/nuscenes/nuscenes_dataset.h"
 #include "flexmap/data/synthetic/nuscenes_writer.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
+#include "gt_agreement.h"
 #include "nuscenes_test_support.h"
 
 using namespace flexmap;
@@ -25,37 +26,16 @@ const std::string& full_size_copy() {
   return root;
 }
 
-// Distances from the points of class-`cls` elements of `a` to the class-`cls` elements of `b`.
-struct Agreement {
-  int64_t points = 0, over = 0;  // points compared, points farther than the tolerance
-  double worst = 0;
-};
-void class_distance(const std::vector<geometry::ViewElement>& a, const std::vector<geometry::ViewElement>& b, int cls,
-                    double tol, Agreement& out) {
-  for (const auto& e : a) {
-    if (e.cls != cls) continue;
-    for (const auto& p : e.points) {
-      double best = 1e9;
-      for (const auto& f : b) {
-        if (f.cls == cls) best = std::min(best, testing::directed_distance({p}, f.points));
-      }
-      out.points += 1;
-      out.over += best > tol ? 1 : 0;
-      out.worst = std::max(out.worst, best);
-    }
-  }
-}
-
 // The same geometry: per class, the vertices of one side's pieces against the other side's pieces
 // (before resampling, so that no chord error enters), both ways. A boundary that grazes the edge
 // of bev_range or of the FOV can be cut into a fragment shorter than min_piece_length (then
 // dropped) on one side only, since the road_segment + lane union has extra collinear vertices that
 // the road surfaces alone do not have: those fragments are the only points allowed beyond `tol`.
 void check_same_geometry(const std::vector<geometry::ViewElement>& a, const std::vector<geometry::ViewElement>& b,
-                         double tol, Agreement& agreement) {
+                         double tol, testing::Agreement& agreement) {
   for (int cls = 0; cls < geometry::kNumClasses; ++cls) {
-    class_distance(a, b, cls, tol, agreement);
-    class_distance(b, a, cls, tol, agreement);
+    testing::class_distance(a, b, cls, tol, agreement);
+    testing::class_distance(b, a, cls, tol, agreement);
   }
 }
 
@@ -91,7 +71,7 @@ TEST_CASE("the nuScenes reader reproduces the generator's poses, intrinsics, ima
     CHECK(reader.camera_names() == generator.camera_names());
     double worst_image = 0, worst_mean = 0;
     int views = 0, same = 0;
-    Agreement agreement;
+    testing::Agreement agreement;
     for (int64_t i = 0; i < reader.size(); ++i) {
       SampleRequest request;
       request.num_points = world.gt().eval_num_points();

@@ -17,20 +17,7 @@ const std::vector<std::string>& rig_channels() {
 }
 
 std::vector<std::string> configured_channels(const DataOptions& options) {
-  std::vector<std::string> used;
-  for (const auto& kv : options.camera_configs()) {
-    for (const auto& c : kv.second) {
-      if (std::find(used.begin(), used.end(), c) == used.end()) used.push_back(c);
-    }
-  }
-  std::vector<std::string> out;
-  for (const auto& c : rig_channels()) {
-    if (std::find(used.begin(), used.end(), c) != used.end()) out.push_back(c);
-  }
-  for (const auto& c : used) {
-    if (std::find(out.begin(), out.end(), c) == out.end()) out.push_back(c);
-  }
-  return out;
+  return configured_cameras(options, rig_channels());
 }
 
 std::vector<std::string> split_scenes(const DataOptions& options, Split split) {
@@ -50,13 +37,7 @@ std::shared_ptr<const NuscenesTables> shared_tables(const DataOptions& options) 
 }
 
 void throw_if_problems(const SplitIndex& index, const std::string& split) {
-  if (index.problems.empty()) return;
-  std::string text;
-  const size_t shown = std::min<size_t>(index.problems.size(), 5);
-  for (size_t i = 0; i < shown; ++i) text += "\n  " + index.problems[i].str();
-  if (index.problems.size() > shown) text += "\n  ... and " + std::to_string(index.problems.size() - shown) + " more";
-  throw input_error("nuScenes " + split, std::to_string(index.problems.size()) +
-                                             " problem(s) in the tables (flexmap_prepare lists them all):" + text);
+  data::throw_if_problems(index.problems, "nuScenes " + split, "the tables");
 }
 
 NuscenesDataset::NuscenesDataset(DataOptions options, Split split, bool show_progress)

@@ -1,17 +1,12 @@
 #include "flexmap/data/nuscenes/nuscenes_gt.h"
 
-#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <map>
-#include <mutex>
+#include <memory>
 #include <system_error>
-#include <thread>
 
-#include <spdlog/spdlog.h>
-
-#include "flexmap/core/error.h"
-#include "flexmap/core/progress.h"
+#include "flexmap/data/gt_cache_build.h"
 #include "flexmap/data/nuscenes/map_expansion.h"
 
 namespace flexmap::data::nuscenes {
@@ -57,77 +52,37 @@ GtCacheStamp gt_cache_stamp(const SplitIndex& index, const std::string& root, co
 
 GtCache build_gt_cache(const SplitIndex& index, const std::string& root, const geometry::GtOptions& gt, int threads,
                        bool show_progress, const std::string& label) {
-  ProgressOptions po;
-  po.unit = "samples";
-  Progress progress(label, static_cast<int64_t>(index.samples.size()), po);
-  if (!show_progress) progress.set_sink([](const std::string&, bool) {});
-  std::vector<std::vector<geometry::MapElement>> elements(index.samples.size());
-  // Scenes of one location run together, so each map file is read once.
-  std::map<std::string, std::vector<int64_t>> scenes_of_location;
-  for (size_t s = 0; s < index.scene_locations.size(); ++s) {
-    scenes_of_location[index.scene_locations[s]].push_back(static_cast<int64_t>(s));
+  // Scenes of one location form a group, so each map file is read once.
+  std::map<std::string, std::vector<int64_t>> samples_of_location;
+  int64_t first = 0;
+  for (size_t s = 0; s < index.scene_lengths.size(); ++s) {
+    auto& samples = samples_of_location[index.scene_locations[s]];
+    for (int64_t i = 0; i < index.scene_lengths[s]; ++i) samples.push_back(first + i);
+    first += index.scene_lengths[s];
   }
-  std::vector<int64_t> scene_start(index.scene_lengths.size() + 1, 0);
-  for (size_t s = 0; s < index.scene_lengths.size(); ++s) scene_start[s + 1] = scene_start[s] + index.scene_lengths[s];
-  std::atomic<int64_t> done{0};
-  for (const auto& [location, scenes] : scenes_of_location) {
-    const LocationMap map = LocationMap::load(map_expansion_path(root, location), threads);
-    std::vector<int64_t> samples;
-    for (const int64_t s : scenes) {
-      for (int64_t i = scene_start[static_cast<size_t>(s)]; i < scene_start[static_cast<size_t>(s) + 1]; ++i) {
-        samples.push_back(i);
-      }
-    }
-    std::atomic<size_t> next{0};
-    std::exception_ptr error;
-    std::mutex error_mutex;
-    // Every thread takes samples until none is left; the calling thread also draws the progress.
-    auto work = [&](bool draw) {
-      for (size_t k; (k = next.fetch_add(1)) < samples.size();) {
-        const auto& s = index.samples[static_cast<size_t>(samples[k])];
-        try {
-          const auto layers = map.query(patch_box(s.reference_to_global, gt.patch_size()));
-          elements[static_cast<size_t>(samples[k])] =
-              geometry::build_patch_elements(layers, s.reference_to_global, gt.patch_size(), "sample " + s.token);
-        } catch (...) {
-          std::lock_guard<std::mutex> lock(error_mutex);
-          if (!error) error = std::current_exception();
-          next = samples.size();
-        }
-        ++done;
-        if (draw) progress.set_done(done.load());
-      }
+  std::vector<std::string> locations;
+  std::vector<std::vector<int64_t>> groups;
+  for (auto& [location, samples] : samples_of_location) {
+    locations.push_back(location);
+    groups.push_back(std::move(samples));
+  }
+  auto open = [&](size_t g) -> SampleElements {
+    auto map = std::make_shared<const LocationMap>(LocationMap::load(map_expansion_path(root, locations[g]), threads));
+    return [map, &index, &gt](int64_t i) {
+      const auto& s = index.samples[static_cast<size_t>(i)];
+      const auto layers = map->query(patch_box(s.reference_to_global, gt.patch_size()));
+      return geometry::build_patch_elements(layers, s.reference_to_global, gt.patch_size(), "sample " + s.token);
     };
-    std::vector<std::thread> pool;
-    try {
-      for (int t = 1; t < threads; ++t) pool.emplace_back(work, false);
-    } catch (const std::system_error&) {
-      // Fewer threads than asked for: the ones started and this one do the work.
-    }
-    work(true);
-    for (auto& t : pool) t.join();
-    progress.set_done(done.load());
-    if (error) std::rethrow_exception(error);
-  }
-  progress.finish();
-  GtCache cache;
-  for (const auto& e : elements) cache.add(e);
-  return cache;
+  };
+  return data::build_gt_cache(static_cast<int64_t>(index.samples.size()), groups, open, threads, show_progress, label);
 }
 
 GtCache load_or_build_gt_cache(const std::string& path, const SplitIndex& index, const std::string& root,
                                const std::string& version, const std::string& split, const geometry::GtOptions& gt,
                                int threads, bool show_progress) {
-  const GtCacheStamp stamp = gt_cache_stamp(index, root, version, split, gt);
-  std::string why;
-  if (auto cache = GtCache::read(path, stamp, why)) {
-    if (cache->size() == static_cast<int64_t>(index.samples.size())) return std::move(*cache);
-    why = "holds " + std::to_string(cache->size()) + " samples, the split has " + std::to_string(index.samples.size());
-  }
-  spdlog::info("{}: {}; building it ({} samples)", path, why, index.samples.size());
-  GtCache cache = build_gt_cache(index, root, gt, threads, show_progress, "GT " + split);
-  cache.write(path, stamp);
-  return cache;
+  return data::load_or_build_gt_cache(
+      path, gt_cache_stamp(index, root, version, split, gt), static_cast<int64_t>(index.samples.size()),
+      [&] { return build_gt_cache(index, root, gt, threads, show_progress, "GT " + split); });
 }
 
 }  // namespace flexmap::data::nuscenes

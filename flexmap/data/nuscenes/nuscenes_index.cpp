@@ -1,11 +1,8 @@
 #include "flexmap/data/nuscenes/nuscenes_index.h"
 
 #include <filesystem>
-#include <fstream>
 #include <unordered_map>
 #include <unordered_set>
-
-#include <nlohmann/json.hpp>
 
 #include "flexmap/core/error.h"
 
@@ -175,31 +172,6 @@ SplitIndex index_split(const NuscenesTables& tables, const std::vector<std::stri
     for (auto& s : samples) out.samples.push_back(std::move(s));
   }
   return out;
-}
-
-std::vector<std::string> read_split_list(const std::string& split_file, const std::string& split) {
-  std::ifstream in(split_file);
-  if (!in) throw input_error(split_file, "cannot open the split list (data.nuscenes.split_file)");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw input_error(split_file, std::string("malformed JSON: ") + e.what());
-  }
-  if (!j.is_object()) throw input_error(split_file, "expected an object: split name -> scene names");
-  if (!j.contains(split)) {
-    std::string known;
-    for (const auto& kv : j.items()) known += (known.empty() ? "" : ", ") + kv.key();
-    throw input_error(split_file, "no split '" + split + "' (it has: " + known + ")");
-  }
-  const auto& list = j.at(split);
-  if (!list.is_array()) throw input_error(split_file, "split '" + split + "' must be a list of scene names");
-  std::vector<std::string> names;
-  for (const auto& n : list) {
-    if (!n.is_string()) throw input_error(split_file, "split '" + split + "' must be a list of scene names");
-    names.push_back(n.get<std::string>());
-  }
-  return names;
 }
 
 }  // namespace flexmap::data::nuscenes

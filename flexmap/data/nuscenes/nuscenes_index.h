@@ -17,17 +17,14 @@
 
 #include <Eigen/Core>
 
+#include "flexmap/data/dataset_index.h"
 #include "flexmap/data/nuscenes/tables.h"
 #include "flexmap/geometry/camera.h"
 #include "flexmap/geometry/transform.h"
 
 namespace flexmap::data::nuscenes {
 
-struct Problem {
-  std::string where;  // table file, scene name or sample token
-  std::string what;
-  std::string str() const { return where + ": " + what; }
-};
+using data::Problem;
 
 struct CameraFrame {
   std::string channel;
@@ -63,6 +60,8 @@ SplitIndex index_split(const NuscenesTables& tables, const std::vector<std::stri
 
 // The scene names of `split` in a split file (a JSON object: split name -> list of names).
 // Throws flexmap::Error naming the file for a missing file, malformed JSON or an unknown split.
-std::vector<std::string> read_split_list(const std::string& split_file, const std::string& split);
+inline std::vector<std::string> read_split_list(const std::string& split_file, const std::string& split) {
+  return data::read_split_list(split_file, split, "data.nuscenes.split_file");
+}
 
 }  // namespace flexmap::data::nuscenes

@@ -1,0 +1,105 @@
+#include "flexmap/data/av2/av2_dataset.h"
+
+#include <algorithm>
+#include <thread>
+
+#include "flexmap/core/error.h"
+#include "flexmap/data/av2/av2_gt.h"
+#include "flexmap/geometry/gt_pipeline.h"
+
+namespace flexmap::data::av2 {
+
+std::vector<std::string> configured_ring_cameras(const DataOptions& options) {
+  return configured_cameras(options, ring_cameras());
+}
+
+std::string split_label(const DataOptions& options, Split split) {
+  return split == Split::kTrain ? options.av2().train_split() : options.av2().val_split();
+}
+
+int64_t split_interval(const DataOptions& options, Split split) {
+  return split == Split::kTrain ? options.av2().train_interval() : options.av2().val_interval();
+}
+
+Av2SplitIndex index_split(const DataOptions& options, Split split, int threads) {
+  const std::string label = split_label(options, split);
+  return index_av2_split(options.av2(), label, split_logs(options.av2(), label), configured_ring_cameras(options),
+                         split_interval(options, split), threads);
+}
+
+ImageFit image_fit(const DataOptions& options, const geometry::Intrinsics& native) {
+  const auto w = static_cast<int64_t>(native.width), h = static_cast<int64_t>(native.height);
+  const int64_t out_h = options.image_size()[0], out_w = options.image_size()[1];
+  return options.av2().image_policy() == "stretch" ? fit_stretch(w, h, out_h, out_w)
+                                                   : fit_crop(w, h, out_h, out_w, options.av2().crop_anchor_y());
+}
+
+Av2Dataset::Av2Dataset(DataOptions options, Split split, bool show_progress) : Dataset(std::move(options), split) {
+  const int threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  const std::string label = split_label(this->options(), split);
+  index_ = index_split(this->options(), split, threads);
+  throw_if_problems(index_.problems, "Argoverse 2 " + label, "the logs");
+  if (index_.samples.empty()) {
+    throw input_error("Argoverse 2 " + label,
+                      "the split has no samples (data.av2.root, data.av2.split_file, data.av2." +
+                          std::string(split == Split::kTrain ? "train_split" : "val_split") + "; " +
+                          std::to_string(index_.dropped_frames) + " frames dropped for a missing camera)");
+  }
+  layout_ = SceneLayout(index_.log_lengths);
+  cache_ = load_or_build_av2_gt_cache(this->options().av2().cache_folder() + "/gt_" + label + ".bin", index_, label,
+                                      this->options().gt(), threads, show_progress);
+}
+
+std::string Av2Dataset::token(int64_t index) const {
+  if (index < 0 || index >= size())
+    throw input_error("Argoverse 2", "sample " + std::to_string(index) + " out of range");
+  return index_.samples[static_cast<size_t>(index)].token;
+}
+
+Sample Av2Dataset::load(int64_t index, const SampleRequest& request) const {
+  const Av2Sample& s = index_.samples[static_cast<size_t>(index)];
+  Sample out;
+  out.token = s.token;
+  out.index = index;
+  out.scene = s.log;
+  out.frame = layout_.position(index);
+  out.scene_name = index_.log_ids[static_cast<size_t>(s.log)];
+  out.timestamp = s.timestamp_ns / 1000;
+  out.ego_to_global = s.reference_to_city;
+  const std::vector<std::string>& wanted = request.cameras.empty() ? index_.cameras : request.cameras;
+  const int64_t p = request.num_points > 0 ? request.num_points : options().gt().num_points();
+  const std::vector<geometry::MapElement> patch = cache_.elements(index);
+  for (const auto& name : wanted) {
+    const auto it = std::find(index_.cameras.begin(), index_.cameras.end(), name);
+    if (it == index_.cameras.end()) {
+      throw input_error(s.token, "camera '" + name + "' is not a configured ring camera of this dataset");
+    }
+    const Av2CameraFrame& f = s.cameras[static_cast<size_t>(it - index_.cameras.begin())];
+    const ImageFit fit = image_fit(options(), f.intrinsics);
+    CameraView view;
+    view.name = name;
+    view.camera.name = name;
+    view.camera.intrinsics = fit.apply(f.intrinsics);
+    view.camera.cam_to_ego = f.cam_to_reference;
+    view.ego_to_global = f.ego_to_city;
+    try {
+      view.gt = geometry::ego_elements_to_view(patch, view.camera, options().gt());
+      geometry::resample_elements(view.gt, p);
+    } catch (const Error& e) {
+      throw e.with_context(s.token + ": " + name);
+    }
+    if (request.with_images) {
+      const std::string path = index_.log_dirs[static_cast<size_t>(s.log)] + "/sensors/cameras/" + name + "/" +
+                               std::to_string(f.timestamp_ns) + ".jpg";
+      view.image = load_fitted_image(path, fit, options().av2().reduced_decode(), "sample " + s.token);
+    }
+    out.views.push_back(std::move(view));
+  }
+  return out;
+}
+
+std::shared_ptr<const Dataset> make_av2_dataset(const DataOptions& options, Split split) {
+  return std::make_shared<const Av2Dataset>(options, split);
+}
+
+}  // namespace flexmap::data::av2
