@@ -1,4 +1,9 @@
-# The paper model on Argoverse 2.
+# The paper model on Argoverse 2 (docs/datasets.md): frozen VGGT-1B (official weights), trained on
+# front, rear and full (the 7 ring cameras), evaluated on the paper's front / rear / full. Set the
+# data root and the VGGT checkpoint, prepare once, then train and evaluate:
+#   flexmap_prepare --config configs/flexmap_av2.yaml --set data.av2.root=/data/av2/sensor \
+#       --set model.geometry.checkpoint=/weights/vggt_1b.pt
+#   flexmap_train   --config configs/flexmap_av2.yaml --set ... (the same two settings)
 _base_: [_base_/model/flexmap_paper.yaml, _base_/data/av2.yaml, _base_/train/paper.yaml]
 run:
   name: flexmap_av2

@@ -36,6 +36,7 @@ flexmap_area(data
     av2/av2_index.cpp
     av2/av2_gt.cpp
     av2/av2_dataset.cpp
+    av2/av2_preflight.cpp
   DEPS
     flexmap_geometry flexmap_core opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json PkgConfig::LZ4
 )

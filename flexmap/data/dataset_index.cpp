@@ -66,4 +66,16 @@ void throw_if_problems(const std::vector<Problem>& problems, const std::string& 
       label, std::to_string(problems.size()) + " problem(s) in " + what + " (flexmap_prepare lists them all):" + text);
 }
 
+std::vector<geometry::ViewElement> view_gt(const std::vector<geometry::MapElement>& patch,
+                                           const geometry::CameraModel& camera, const geometry::GtOptions& gt,
+                                           int64_t num_points, const std::string& token) {
+  try {
+    std::vector<geometry::ViewElement> out = geometry::ego_elements_to_view(patch, camera, gt);
+    geometry::resample_elements(out, num_points);
+    return out;
+  } catch (const Error& e) {
+    throw e.with_context(token + ": " + camera.name);
+  }
+}
+
 }  // namespace flexmap::data

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "flexmap/data/data_options.h"
+#include "flexmap/geometry/gt_pipeline.h"
 
 namespace flexmap::data {
 
@@ -26,5 +27,11 @@ std::vector<std::string> configured_cameras(const DataOptions& options, const st
 // Throws flexmap::Error (kInput) "<label>: N problem(s) in <what> (flexmap_prepare lists them
 // all):" with the first five, when there are any.
 void throw_if_problems(const std::vector<Problem>& problems, const std::string& label, const std::string& what);
+
+// Steps 2-4 of the GT pipeline for one camera of a sample: the cached patch elements (ego frame)
+// to the camera's view frame, resampled to num_points. Errors get "<token>: <camera>" in front.
+std::vector<geometry::ViewElement> view_gt(const std::vector<geometry::MapElement>& patch,
+                                           const geometry::CameraModel& camera, const geometry::GtOptions& gt,
+                                           int64_t num_points, const std::string& token);
 
 }  // namespace flexmap::data

@@ -55,6 +55,26 @@ std::vector<std::pair<std::string, Result>> run_config_apps(const std::string& e
   return results;
 }
 
+// The baseline protocol's scoring of a prepared ground_truth.json against itself (every element
+// a prediction of score 0.9) through flexmap_eval: every configuration scores mAP 1. Returns the
+// metrics.
+nlohmann::json score_ground_truth_itself(const nlohmann::json& ground_truth, const std::string& gt_path,
+                                         const std::string& args, const std::string& wd) {
+  nlohmann::json predictions = ground_truth;
+  for (auto& frame : predictions["frames"]) {
+    for (auto& e : frame["elements"]) e["score"] = 0.9;
+  }
+  std::ofstream(wd + "/predictions.json") << predictions.dump();
+  const auto e = run("flexmap_eval", args + " --predictions " + wd + "/predictions.json --ground-truth " + gt_path +
+                                         " --work-dir " + wd + "/eval");
+  INFO(e.output);
+  REQUIRE(e.code == 0);
+  std::ifstream m(wd + "/eval/metrics.json");
+  const auto metrics = nlohmann::json::parse(m);
+  for (const auto& [name, c] : metrics["configs"].items()) CHECK(c["mAP"].get<double>() == Approx(1.0));
+  return metrics;
+}
+
 }  // namespace
 
 TEST_CASE("an app started without the OpenMP / OpenBLAS settings restarts itself with them", "[apps]") {
@@ -287,18 +307,7 @@ TEST_CASE("a nuScenes-format copy is prepared, scored and trained on through the
   CHECK(f0["scene"] == "synth-0-val-0000");
   CHECK(fs::is_regular_file(fs::path(gt).parent_path() / f0["image"].get<std::string>()));
   // The baseline protocol's scoring against this file: the GT scores itself at mAP 1.
-  nlohmann::json predictions = j;
-  for (auto& frame : predictions["frames"]) {
-    for (auto& e : frame["elements"]) e["score"] = 0.9;
-  }
-  std::ofstream(wd + "/predictions.json") << predictions.dump();
-  const auto e = run("flexmap_eval", "--config configs/smoke_nuscenes.yaml " + data + " --predictions " + wd +
-                                         "/predictions.json --ground-truth " + gt + " --work-dir " + wd + "/eval");
-  INFO(e.output);
-  REQUIRE(e.code == 0);
-  std::ifstream m(wd + "/eval/metrics.json");
-  const auto metrics = nlohmann::json::parse(m);
-  for (const auto& [name, c] : metrics["configs"].items()) CHECK(c["mAP"].get<double>() == Approx(1.0));
+  score_ground_truth_itself(j, gt, "--config configs/smoke_nuscenes.yaml " + data, wd);
   // Two training steps read through the nuScenes reader.
   const auto t =
       run("flexmap_train", "--config configs/smoke_nuscenes.yaml " + data +
@@ -327,6 +336,57 @@ TEST_CASE("a nuScenes-format copy is prepared, scored and trained on through the
   CHECK_THAT(bad.output, Catch::Contains("missing image file") && Catch::Contains(image) &&
                              Catch::Contains("synth-0-train-0001.json") && Catch::Contains("version 1.2") &&
                              Catch::Contains("4 problem(s) found"));
+}
+
+TEST_CASE("an AV2-layout copy is prepared, scored and trained on through the AV2 reader", "[apps][av2]") {
+  namespace fs = std::filesystem;
+  const std::string wd = flexmap::testing::temp_dir("app_av2");
+  const std::string root = wd + "/data";
+  const std::string world =
+      "--set data.synthetic.num_train_samples=6 --set data.synthetic.num_val_samples=3 "
+      "--set data.synthetic.frames_per_scene=3";
+  const auto w = run("flexmap_synth", "--config configs/smoke_av2.yaml " + world + " --av2 " + root +
+                                          " --image-scale 2 --work-dir " + wd + "/synth");
+  INFO(w.output);
+  REQUIRE(w.code == 0);
+  const std::string data =
+      world + " --set data.av2.root=" + root + " --set data.av2.split_file=" + root + "/splits.json";
+  const auto p = run("flexmap_prepare", "--config configs/smoke_av2_data.yaml " + data + " --work-dir " + wd + "/prep");
+  INFO(p.output);
+  REQUIRE(p.code == 0);
+  const std::string gt = root + "/flexmap_cache/ground_truth_val.json";
+  CHECK(last_line(p.output) == gt);
+  CHECK(fs::is_regular_file(root + "/flexmap_cache/gt_train.bin"));
+  std::ifstream in(gt);
+  const auto j = nlohmann::json::parse(in);
+  REQUIRE(j["frames"].size() == 3 * 7);
+  const auto& f0 = j["frames"][0];
+  CHECK(f0["view"] == "ring_front_center");
+  CHECK(f0.contains("camera"));
+  CHECK(fs::is_regular_file(fs::path(gt).parent_path() / f0["image"].get<std::string>()));
+  // The GT scores itself at mAP 1 through flexmap_eval, in front, rear and full.
+  CHECK(score_ground_truth_itself(j, gt, "--config configs/smoke_av2_data.yaml " + data, wd)["configs"].size() == 3);
+  // Two training steps through the AV2 reader.
+  const auto t =
+      run("flexmap_train", "--config configs/smoke_av2_data.yaml " + data +
+                               " --set train.max_iters=2 --set train.log_interval=1 --set eval.num_samples=2 "
+                               "--set eval.camera_configs=[front] --set eval.vis=0 --work-dir " +
+                               wd + "/train");
+  INFO(t.output);
+  CHECK(t.code == 0);
+  // The preflight lists every problem: a log without intrinsics, a broken map archive.
+  const auto splits = nlohmann::json::parse(std::ifstream(root + "/splits.json"));
+  const std::string train0 = root + "/train/" + splits["train"][0].get<std::string>();
+  const std::string val0 = root + "/val/" + splits["val"][0].get<std::string>();
+  fs::remove(train0 + "/calibration/intrinsics.feather");
+  for (const auto& entry : fs::directory_iterator(val0 + "/map"))
+    std::ofstream(entry.path()) << "{\"lane_segments\": [";
+  const auto bad =
+      run("flexmap_prepare", "--config configs/smoke_av2_data.yaml " + data + " --work-dir " + wd + "/prep2");
+  INFO(bad.output);
+  CHECK(bad.code == 1);
+  CHECK_THAT(bad.output, Catch::Contains("intrinsics.feather") && Catch::Contains("malformed JSON") &&
+                             Catch::Contains("2 problem(s) found"));
 }
 
 TEST_CASE("flexmap_eval without an input is a usage error", "[apps]") {

@@ -22,4 +22,5 @@ flexmap_test(data
   test_arrow_mutation.cpp
   test_av2_log.cpp
   test_av2_dataset.cpp
+  test_av2_mutation.cpp
 )

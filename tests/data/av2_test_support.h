@@ -46,8 +46,8 @@ inline std::string fresh_av2_copy(const std::string& name) {
   return dir;
 }
 
-// Data options that read the copy at `root`: every sweep in both splits, the stretch policy
-// (the copy's images have data.image_size's aspect, so crop and stretch agree), no excluded logs.
+// Data options that read the copy at `root`: every sweep in both splits, no excluded logs, the
+// crop policy (the default; the copy's images have data.image_size's aspect, so nothing is cut).
 inline data::DataOptions av2_reader_options(const data::DataOptions& world, const std::string& root) {
   data::DataOptions o = world;
   o.dataset("av2");
@@ -56,6 +56,7 @@ inline data::DataOptions av2_reader_options(const data::DataOptions& world, cons
       .split_file(root + "/splits.json")
       .excluded_logs_file("")
       .val_interval(1)
+      .image_policy("crop")
       .cache_dir(root + "/cache");
   return o;
 }

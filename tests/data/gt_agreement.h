@@ -1,9 +1,14 @@
 #pragma once
-// How far the GT of one side (a reader) lies from the other's (the generator), per class.
+// A dataset reader against the synthetic generator it was written from: the same camera, image
+// differences, and how far the GT of one side lies from the other's, per class.
 #include <algorithm>
 #include <cstdint>
 #include <vector>
 
+#include <catch2/catch.hpp>
+#include <opencv2/core.hpp>
+
+#include "flexmap/data/dataset.h"
 #include "flexmap/geometry/gt_pipeline.h"
 #include "nuscenes_test_support.h"
 
@@ -28,6 +33,34 @@ inline void class_distance(const std::vector<geometry::ViewElement>& a, const st
       out.worst = std::max(out.worst, best);
     }
   }
+}
+
+// The reader's camera is the generator's: intrinsics and camera -> ego to 1e-9.
+inline void check_same_camera(const data::CameraView& r, const data::CameraView& g) {
+  CHECK(r.name == g.name);
+  CHECK(std::abs(r.camera.intrinsics.fx - g.camera.intrinsics.fx) < 1e-9);
+  CHECK(std::abs(r.camera.intrinsics.fy - g.camera.intrinsics.fy) < 1e-9);
+  CHECK(std::abs(r.camera.intrinsics.cx - g.camera.intrinsics.cx) < 1e-9);
+  CHECK(std::abs(r.camera.intrinsics.cy - g.camera.intrinsics.cy) < 1e-9);
+  CHECK(r.camera.intrinsics.width == g.camera.intrinsics.width);
+  CHECK(r.camera.intrinsics.height == g.camera.intrinsics.height);
+  CHECK((r.camera.cam_to_ego.translation - g.camera.cam_to_ego.translation).norm() < 1e-9);
+  CHECK((r.camera.cam_to_ego.rotation - g.camera.cam_to_ego.rotation).norm() < 1e-9);
+}
+
+// The images' absolute difference (of 255): the largest channel mean and the largest pixel.
+struct ImageDifference {
+  double mean = 0, max = 0;
+};
+inline ImageDifference image_difference(const cv::Mat& a, const cv::Mat& b) {
+  REQUIRE(a.size() == b.size());
+  cv::Mat diff;
+  cv::absdiff(a, b, diff);
+  const cv::Scalar mean = cv::mean(diff);
+  ImageDifference d;
+  d.mean = std::max({mean[0], mean[1], mean[2]});
+  cv::minMaxLoc(diff.reshape(1), nullptr, &d.max);
+  return d;
 }
 
 }  // namespace flexmap::testing

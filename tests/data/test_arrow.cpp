@@ -287,6 +287,30 @@ TEST_CASE("unsupported files and columns are refused with the file and the colum
     CHECK_THROWS_WITH(read_arrow_file("/nonexistent/intrinsics.feather"),
                       Catch::Contains("/nonexistent/intrinsics.feather: cannot read"));
   }
+  SECTION("a row count beyond the buffers is refused before anything is allocated") {
+    ArrowWriteOptions raw;
+    raw.compression = ArrowCompression::kNone;
+    Table one("one");
+    one.add(Column::integers("timestamp_ns", ColumnType::kInt64, {1, 2}));
+    auto b = arrow_detail::encode_batch(one, 0, 2, raw);
+    const int64_t huge = int64_t{1} << 40;
+    std::string nodes(16, '\0'), buffers(32, '\0');
+    std::memcpy(&nodes[0], &huge, 8);
+    const int64_t values_length = 16;
+    std::memcpy(&buffers[24], &values_length, 8);
+    b.header = fb::TableBuilder();
+    b.header.add<int64_t>(0, huge).add_structs(1, nodes, 1, 8).add_structs(2, buffers, 2, 8);
+    const std::string f =
+        arrow_detail::assemble_file(arrow_detail::schema({arrow_detail::field(one.columns()[0])}), {b});
+    CHECK_THROWS_WITH(parse(f, "poses.feather"),
+                      Catch::Contains("poses.feather: record batch 0: column 'timestamp_ns' (int64)") &&
+                          Catch::Contains("16 bytes for 1099511627776 rows"));
+  }
+  SECTION("one batch listed many times in the footer") {
+    const std::string f = arrow_detail::assemble_file(arrow_detail::schema(fields()), {batch}, 10000);
+    CHECK_THROWS_WITH(parse(f, "e.feather"),
+                      Catch::Contains("e.feather: record batch 1") && Catch::Contains("overlap or are out of order"));
+  }
   SECTION("a truncated file") {
     const std::string f = serialize_arrow_file(t);
     for (size_t n : {size_t{0}, size_t{7}, f.size() / 2, f.size() - 1}) {

@@ -3,6 +3,7 @@
 // cameras to the sweep; the GT cache; problems reported all at once.
 #include <cmath>
 #include <filesystem>
+#include <map>
 
 #include <catch2/catch.hpp>
 #include <opencv2/core.hpp>
@@ -10,6 +11,7 @@
 #include "av2_test_support.h"
 #include "flexmap/core/error.h"
 #include "flexmap/data/av2/arrow_reader.h"
+#include "flexmap/data/av2/arrow_writer.h"
 #include "flexmap/data/av2/av2_dataset.h"
 #include "flexmap/data/dataset_factory.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
@@ -56,17 +58,8 @@ TEST_CASE("the AV2 reader reproduces the generator's poses, intrinsics, images a
         const auto& rv = r.views[v];
         const auto& gv = g.views[v];
         INFO(gv.name);
-        CHECK(std::abs(rv.camera.intrinsics.fx - gv.camera.intrinsics.fx) < 1e-9);
-        CHECK(std::abs(rv.camera.intrinsics.cx - gv.camera.intrinsics.cx) < 1e-9);
-        CHECK(std::abs(rv.camera.intrinsics.cy - gv.camera.intrinsics.cy) < 1e-9);
-        CHECK(rv.camera.intrinsics.width == gv.camera.intrinsics.width);
-        CHECK((rv.camera.cam_to_ego.translation - gv.camera.cam_to_ego.translation).norm() < 1e-9);
-        CHECK((rv.camera.cam_to_ego.rotation - gv.camera.cam_to_ego.rotation).norm() < 1e-9);
-        REQUIRE(rv.image.size() == gv.image.size());
-        cv::Mat diff;
-        cv::absdiff(rv.image, gv.image, diff);
-        const cv::Scalar mean = cv::mean(diff);
-        worst_mean = std::max({worst_mean, mean[0], mean[1], mean[2]});
+        testing::check_same_camera(rv, gv);
+        worst_mean = std::max(worst_mean, testing::image_difference(rv.image, gv.image).mean);
         // GT before resampling. Crossings: the same rectangles; boundaries: the same surfaces, but
         // their union has sliver gaps (where the synthetic surfaces nearly touch) that flip with the
         // last bits of the pose (read back from a quaternion): measured, not exact.
@@ -133,9 +126,48 @@ TEST_CASE("AV2 sync: every camera's nearest image within the tolerance, else the
   // Every 2nd sweep.
   options.av2().val_interval(2);
   CHECK(av2::index_split(options, Split::kVal, 1).candidate_frames == 2);
-  // Poses at the image timestamps are exact; the sample's reference is the pose at the sweep.
-  CHECK((val.samples[0].cameras[5].ego_to_city.translation - val.samples[0].reference_to_city.translation).norm() <
-        1e-12);
+  // Each camera's extrinsic goes through the ego pose at its own image's timestamp: the ego moved
+  // by d (city frame) at camera k's images moves that camera by R_ref^T d in the sample's frame.
+  const std::string pose_file = val.log_dirs[0] + "/city_SE3_egovehicle.feather";
+  const av2::Table poses = av2::read_arrow_file(pose_file);
+  std::map<int64_t, Eigen::Vector3d> shift;  // image timestamp -> d
+  for (const auto& s : val.samples) {
+    for (size_t c = 1; c < s.cameras.size(); ++c) {
+      shift[s.cameras[c].timestamp_ns] =
+          Eigen::Vector3d(0.1 * static_cast<double>(c), -0.05 * static_cast<double>(c), 0.02);
+    }
+  }
+  const auto t = poses.integers("timestamp_ns");
+  std::vector<double> xyz[3] = {poses.numbers("tx_m"), poses.numbers("ty_m"), poses.numbers("tz_m")};
+  for (size_t r = 0; r < t.size(); ++r) {
+    const auto it = shift.find(t[r]);
+    for (int k = 0; k < 3 && it != shift.end(); ++k) xyz[k][r] += it->second[k];
+  }
+  av2::Table moved;
+  for (const auto& c : poses.columns()) {
+    const int k = c.name() == "tx_m" ? 0 : c.name() == "ty_m" ? 1 : c.name() == "tz_m" ? 2 : -1;
+    moved.add(k < 0 ? c : av2::Column::floats(c.name(), av2::ColumnType::kFloat64, xyz[k]));
+  }
+  av2::write_arrow_file(pose_file, moved);
+  options.av2().val_interval(1);
+  const auto after_move = av2::index_split(options, Split::kVal, 1);
+  REQUIRE(after_move.samples.size() == 3);
+  for (size_t i = 0; i < 3; ++i) {
+    const auto& a = after.samples[i];
+    const auto& b = after_move.samples[i];
+    CHECK((b.reference_to_city.translation - a.reference_to_city.translation).norm() < 1e-12);  // the sweep's pose
+    for (size_t c = 0; c < a.cameras.size(); ++c) {
+      INFO("sample " << i << " camera " << c);
+      const auto it = shift.find(a.cameras[c].timestamp_ns);
+      const Eigen::Vector3d d = c == 0 || it == shift.end() ? Eigen::Vector3d::Zero() : it->second;
+      CHECK((c == 0 || it != shift.end()));
+      const Eigen::Vector3d expected =
+          a.cameras[c].cam_to_reference.translation + a.reference_to_city.rotation.transpose() * d;
+      CHECK((b.cameras[c].cam_to_reference.translation - expected).norm() < 1e-9);
+      CHECK((b.cameras[c].cam_to_reference.rotation - a.cameras[c].cam_to_reference.rotation).norm() < 1e-12);
+      CHECK((b.cameras[c].ego_to_city.translation - a.cameras[c].ego_to_city.translation - d).norm() < 1e-9);
+    }
+  }
   fs::remove_all(root);
 }
 

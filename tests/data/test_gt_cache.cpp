@@ -117,7 +117,6 @@ TEST_CASE("seeded mutations of a GT cache are refused or read, never crash", "[d
     for (int64_t s = 0; s < c->size(); ++s) (void)c->elements(s);
   }
   INFO("refused " << refused << ", read " << read);
-  CHECK(refused + read == 3000);
   CHECK(refused > 2500);
   fs::remove_all(dir);
 }

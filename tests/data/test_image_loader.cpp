@@ -1,6 +1,7 @@
 // Images from dataset files: the reduced decode, the resize policy and its errors.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -8,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "flexmap/data/image_loader.h"
+#include "flexmap/geometry/camera.h"
 #include "support/fixtures.h"
 
 using namespace flexmap;
@@ -49,6 +51,62 @@ TEST_CASE("an image is resized with x and y scaled independently, reduced or not
   // The gradient's value at output column u is that of input column (u + 0.5) * 1600 / 518 - 0.5.
   const double expected = ((300 + 0.5) * 1600.0 / 518.0 - 0.5) * 255.0 / 1599.0;
   CHECK(std::abs(full.at<cv::Vec3b>(50, 300)[2] - expected) < 3.0);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("the crop policy: AV2's portrait and landscape cameras fitted to one size, intrinsics following", "[data]") {
+  // Landscape 2048 x 1550 -> 518 x 294: scaled by 518 / 2048 to 518 x 392, 49 rows cut at the top.
+  const ImageFit land = fit_crop(2048, 1550, 294, 518, 0.5);
+  CHECK(land.scaled_w == 518);
+  CHECK(land.scaled_h == 392);
+  CHECK(land.crop_x == 0);
+  CHECK(land.crop_y == 49);
+  // Portrait 1550 x 2048: scaled by 518 / 1550 to 518 x 684, 195 rows cut at the top (390 in all).
+  const ImageFit portrait = fit_crop(1550, 2048, 294, 518, 0.5);
+  CHECK(portrait.scaled_w == 518);
+  CHECK(portrait.scaled_h == 684);
+  CHECK(portrait.crop_y == 195);
+  CHECK(fit_crop(1550, 2048, 294, 518, 1.0).crop_y == 390);
+  CHECK(fit_crop(1550, 2048, 294, 518, 0.0).crop_y == 0);
+  // The horizontal FOV is kept: the fitted intrinsics of the fixture's front camera.
+  geometry::Intrinsics k;
+  k.fx = k.fy = 1776.04;
+  k.cx = 777.99;
+  k.cy = 1013.52;
+  k.width = 1550;
+  k.height = 2048;
+  const geometry::Intrinsics f = portrait.apply(k);
+  CHECK(f.width == 518);
+  CHECK(f.height == 294);
+  CHECK(geometry::horizontal_fov(f).total() == Approx(geometry::horizontal_fov(k).total()).epsilon(1e-12));
+  CHECK(f.cy == Approx(1013.52 * 684.0 / 2048.0 - 195).margin(1e-9));
+  // Pixels follow the intrinsics: a bright dot at a projected point lands where the fitted
+  // intrinsics project it, in the decoded, scaled and cropped image (reduced decode on and off).
+  const std::string dir = testing::temp_dir("image_crop");
+  const Eigen::Vector3d p(1.2, 3.5, 20.0);  // camera frame
+  const auto uv = geometry::project(k, p);
+  REQUIRE(uv);
+  cv::Mat bgr(2048, 1550, CV_8UC3, cv::Scalar(0, 0, 0));
+  // Sub-pixel centre (4 fractional bits); pixel i covers [i, i + 1], so its centre is i + 0.5.
+  cv::circle(bgr,
+             cv::Point(static_cast<int>(std::lround((uv->x() - 0.5) * 16)),
+                       static_cast<int>(std::lround((uv->y() - 0.5) * 16))),
+             12 * 16, cv::Scalar(255, 255, 255), cv::FILLED, cv::LINE_AA, 4);
+  const std::string path = dir + "/portrait.jpg";
+  REQUIRE(cv::imwrite(path, bgr, {cv::IMWRITE_JPEG_QUALITY, 98}));
+  const auto expected = geometry::project(f, p);
+  for (const bool reduced : {false, true}) {
+    const cv::Mat out = load_fitted_image(path, portrait, reduced, "sample x");
+    REQUIRE(out.rows == 294);
+    REQUIRE(out.cols == 518);
+    cv::Mat gray;
+    cv::cvtColor(out, gray, cv::COLOR_RGB2GRAY);
+    const cv::Moments m = cv::moments(gray);
+    REQUIRE(m.m00 > 0);
+    INFO("reduced " << reduced);
+    CHECK(m.m10 / m.m00 + 0.5 == Approx(expected->x()).margin(0.3));  // pixel centres at +0.5
+    CHECK(m.m01 / m.m00 + 0.5 == Approx(expected->y()).margin(0.3));
+  }
   fs::remove_all(dir);
 }
 

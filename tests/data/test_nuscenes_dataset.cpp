@@ -88,24 +88,11 @@ TEST_CASE("the nuScenes reader reproduces the generator's poses, intrinsics, ima
         const auto& rv = r.views[v];
         const auto& gv = g.views[v];
         INFO(gv.name);
-        CHECK(rv.name == gv.name);
-        CHECK(std::abs(rv.camera.intrinsics.fx - gv.camera.intrinsics.fx) < 1e-9);
-        CHECK(std::abs(rv.camera.intrinsics.fy - gv.camera.intrinsics.fy) < 1e-9);
-        CHECK(std::abs(rv.camera.intrinsics.cx - gv.camera.intrinsics.cx) < 1e-9);
-        CHECK(std::abs(rv.camera.intrinsics.cy - gv.camera.intrinsics.cy) < 1e-9);
-        CHECK(rv.camera.intrinsics.width == gv.camera.intrinsics.width);
-        CHECK(rv.camera.intrinsics.height == gv.camera.intrinsics.height);
-        CHECK((rv.camera.cam_to_ego.translation - gv.camera.cam_to_ego.translation).norm() < 1e-9);
-        CHECK((rv.camera.cam_to_ego.rotation - gv.camera.cam_to_ego.rotation).norm() < 1e-9);
+        testing::check_same_camera(rv, gv);
         // Images: upscaled to 1600 x 900, JPEG at quality 92, decoded at 1/4 and area-averaged back.
-        REQUIRE(rv.image.size() == gv.image.size());
-        cv::Mat diff;
-        cv::absdiff(rv.image, gv.image, diff);
-        const cv::Scalar mean = cv::mean(diff);
-        worst_mean = std::max({worst_mean, mean[0], mean[1], mean[2]});
-        double max_diff = 0;
-        cv::minMaxLoc(diff.reshape(1), nullptr, &max_diff);
-        worst_image = std::max(worst_image, max_diff);
+        const auto d = testing::image_difference(rv.image, gv.image);
+        worst_mean = std::max(worst_mean, d.mean);
+        worst_image = std::max(worst_image, d.max);
         views += 1;
         same += same_pieces(gv.gt, rv.gt, 1e-3) ? 1 : 0;
         // The pieces before resampling: the reader's from its GT cache, the generator's from its layers.

@@ -109,8 +109,8 @@ int buffer_count(ColumnType type) { return is_string(type) ? 3 : 2; }
 // One record batch's buffers, decoded.
 class BatchBody {
  public:
-  BatchBody(const uint8_t* body, size_t size, bool lz4, size_t& decoded_budget)
-      : body_(body), size_(size), lz4_(lz4), budget_(decoded_budget) {}
+  BatchBody(const uint8_t* body, size_t size, bool lz4, size_t& decoded_budget, Table& table)
+      : body_(body), size_(size), lz4_(lz4), budget_(decoded_budget), table_(table) {}
 
   // Buffer {offset, length} of the body, decompressed when the batch is compressed.
   std::pair<const uint8_t*, size_t> get(int64_t offset, int64_t length) {
@@ -125,16 +125,28 @@ class BatchBody {
     if (n < 8) fail("a compressed buffer of " + std::to_string(n) + " bytes has no length prefix");
     int64_t raw_length;
     std::memcpy(&raw_length, p, 8);
-    if (raw_length == -1) return {p + 8, n - 8};  // stored uncompressed
-    if (raw_length < 0 || static_cast<uint64_t>(raw_length) > lz4_max_expansion(n - 8) ||
-        static_cast<uint64_t>(raw_length) > budget_) {
-      fail("a compressed buffer states an uncompressed length of " + std::to_string(raw_length) + " for " +
-           std::to_string(n - 8) + " compressed bytes (refused: beyond LZ4's ratio or the decode limit)");
+    if (raw_length == -1) {  // stored uncompressed
+      ++table_.raw_buffers;
+      return {p + 8, n - 8};
     }
-    budget_ -= static_cast<size_t>(raw_length);
+    if (raw_length < 0 || static_cast<uint64_t>(raw_length) > lz4_max_expansion(n - 8)) {
+      fail("a compressed buffer states an uncompressed length of " + std::to_string(raw_length) + " for " +
+           std::to_string(n - 8) + " compressed bytes (beyond LZ4's ratio: refused)");
+    }
+    charge(static_cast<size_t>(raw_length));
+    ++table_.lz4_buffers;
     owned_.emplace_back(static_cast<size_t>(raw_length));
     lz4_frame_decompress(p + 8, n - 8, owned_.back().data(), owned_.back().size());
     return {owned_.back().data(), owned_.back().size()};
+  }
+
+  // Counts `bytes` against the file's decode limit (kMaxArrowDecodedBytes).
+  void charge(size_t bytes) {
+    if (bytes > budget_) {
+      fail("decoding needs more than the limit of " + std::to_string(kMaxArrowDecodedBytes) +
+           " bytes (a corrupt length, or batches repeated)");
+    }
+    budget_ -= bytes;
   }
 
  private:
@@ -142,6 +154,7 @@ class BatchBody {
   size_t size_;
   bool lz4_;
   size_t& budget_;
+  Table& table_;
   std::vector<std::vector<uint8_t>> owned_;
 };
 
@@ -202,20 +215,38 @@ void append_values(Column& c, BatchBody& body, const fb::Vector& buffers, size_t
     return body.get(buffers.struct_field<int64_t>(b + i, fmt::kBufferSize, 0),
                     buffers.struct_field<int64_t>(b + i, fmt::kBufferSize, 8));
   };
-  append_validity(c, buffer(0), len, null_count);
+  // The row count is bounded by the values (or offsets) buffer before anything is appended, and
+  // what the batch adds to the column is charged to the decode limit.
   const auto values = buffer(1);
+  std::pair<const uint8_t*, size_t> chars{nullptr, 0};
+  size_t added = 0;
   if (c.type() == ColumnType::kBool) {
     if (!fits(len, 1, values.second * 8)) fail("the values buffer is too short for " + std::to_string(len) + " rows");
-    for (int64_t i = 0; i < len; ++i) c.values().push_back((values.first[i / 8] >> (i % 8)) & 1u);
-  } else if (c.type() == ColumnType::kUtf8) {
-    append_strings<int32_t>(c, values, buffer(2), len);
-  } else if (c.type() == ColumnType::kLargeUtf8) {
-    append_strings<int64_t>(c, values, buffer(2), len);
+    added = 2 * static_cast<size_t>(len);
+  } else if (is_string(c.type())) {
+    const size_t ow = c.type() == ColumnType::kUtf8 ? 4 : 8;
+    if (len > 0 && static_cast<uint64_t>(len) >= values.second / ow) {
+      fail("the offsets buffer has " + std::to_string(values.second) + " bytes for " + std::to_string(len) + " rows");
+    }
+    chars = buffer(2);
+    added = 9 * static_cast<size_t>(len) + chars.second;
   } else {
     const auto w = static_cast<size_t>(byte_width(c.type()));
     if (!fits(len, w, values.second)) {
       fail("the values buffer has " + std::to_string(values.second) + " bytes for " + std::to_string(len) + " rows");
     }
+    added = (w + 1) * static_cast<size_t>(len);
+  }
+  body.charge(added);
+  append_validity(c, buffer(0), len, null_count);
+  if (c.type() == ColumnType::kBool) {
+    for (int64_t i = 0; i < len; ++i) c.values().push_back((values.first[i / 8] >> (i % 8)) & 1u);
+  } else if (c.type() == ColumnType::kUtf8) {
+    append_strings<int32_t>(c, values, chars, len);
+  } else if (c.type() == ColumnType::kLargeUtf8) {
+    append_strings<int64_t>(c, values, chars, len);
+  } else {
+    const auto w = static_cast<size_t>(byte_width(c.type()));
     c.values().insert(c.values().end(), values.first, values.first + static_cast<size_t>(len) * w);
   }
 }
@@ -281,7 +312,7 @@ void read_batch(const fb::Bytes file, size_t data_end, const Block& block, std::
          " buffers, the schema needs " + std::to_string(columns.size()) + " and " + std::to_string(expected_buffers));
   }
   BatchBody body(file.data() + at + static_cast<size_t>(block.meta_length), static_cast<size_t>(block.body_length), lz4,
-                 budget);
+                 budget, table);
   size_t b = 0;
   for (size_t i = 0; i < columns.size(); ++i) {
     Column& c = columns[i];
@@ -333,16 +364,19 @@ Table parse(const uint8_t* data, size_t size, const std::string& source) {
     fail("the file holds dictionaries, which are not supported");
   const fb::Vector blocks = footer.vector(fmt::footer::kRecordBatches);
   size_t budget = kMaxArrowDecodedBytes;
+  int64_t previous_end = 8;  // batches follow each other (so none is read twice)
   for (size_t i = 0; i < blocks.size(); ++i) {
     Block block;
     block.offset = blocks.struct_field<int64_t>(i, fmt::kBlockSize, 0);
     block.meta_length = blocks.struct_field<int32_t>(i, fmt::kBlockSize, 8);
     block.body_length = blocks.struct_field<int64_t>(i, fmt::kBlockSize, 16);
     try {
+      if (block.offset < previous_end) fail("the record batches overlap or are out of order");
       read_batch(file, footer_at, block, columns, table, budget);
     } catch (const Error& e) {
       throw e.with_context("record batch " + std::to_string(i));
     }
+    previous_end = block.offset + block.meta_length + block.body_length;  // within the file (read_batch checked)
   }
   for (auto& c : columns) table.add(std::move(c));
   table.num_batches = static_cast<int64_t>(blocks.size());

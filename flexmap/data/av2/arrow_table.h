@@ -112,6 +112,8 @@ class Table {
   // How the file stored its buffers ("uncompressed", "lz4_frame"); set by the reader.
   std::string compression = "uncompressed";
   int64_t num_batches = 0;  // record batches in the file (reader)
+  // Non-empty buffers of a compressed file: LZ4 frames, and those stored raw (-1 length).
+  int64_t lz4_buffers = 0, raw_buffers = 0;
 
  private:
   std::string source_;

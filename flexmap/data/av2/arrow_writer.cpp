@@ -155,17 +155,19 @@ std::string message(uint8_t header_type, const fb::TableBuilder& header, int64_t
 
 }  // namespace
 
-std::string assemble_file(const fb::TableBuilder& schema, const std::vector<EncodedBatch>& batches) {
+std::string assemble_file(const fb::TableBuilder& schema, const std::vector<EncodedBatch>& batches, int block_copies) {
   std::string out(fmt::kMagic, 6);
   out.resize(8, '\0');
   out += message(fmt::kHeaderSchema, schema, 0);
   std::string blocks;
   for (const auto& b : batches) {
     const std::string meta = message(fmt::kHeaderRecordBatch, b.header, static_cast<int64_t>(b.body.size()));
-    put<int64_t>(blocks, static_cast<int64_t>(out.size()));
-    put<int32_t>(blocks, static_cast<int32_t>(meta.size()));
-    put<int32_t>(blocks, 0);
-    put<int64_t>(blocks, static_cast<int64_t>(b.body.size()));
+    for (int k = 0; k < block_copies; ++k) {
+      put<int64_t>(blocks, static_cast<int64_t>(out.size()));
+      put<int32_t>(blocks, static_cast<int32_t>(meta.size()));
+      put<int32_t>(blocks, 0);
+      put<int64_t>(blocks, static_cast<int64_t>(b.body.size()));
+    }
     out += meta;
     out += b.body;
   }
@@ -175,7 +177,7 @@ std::string assemble_file(const fb::TableBuilder& schema, const std::vector<Enco
   footer.add<int16_t>(fmt::footer::kVersion, fmt::kV5)
       .add_table(fmt::footer::kSchema, schema)
       .add_structs(fmt::footer::kDictionaries, {}, 0, 8)
-      .add_structs(fmt::footer::kRecordBatches, blocks, batches.size(), 8);
+      .add_structs(fmt::footer::kRecordBatches, blocks, blocks.size() / fmt::kBlockSize, 8);
   const std::string f = footer.finish();
   out += f;
   put<int32_t>(out, static_cast<int32_t>(f.size()));

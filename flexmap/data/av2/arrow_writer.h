@@ -34,7 +34,9 @@ struct EncodedBatch {
 // Rows [begin, end) of the table as one record batch; `codec` is written into its BodyCompression.
 EncodedBatch encode_batch(const Table& table, int64_t begin, int64_t end, const ArrowWriteOptions& options,
                           int8_t codec = 0);
-std::string assemble_file(const fb::TableBuilder& schema, const std::vector<EncodedBatch>& batches);
+// `block_copies` > 1 lists each batch's block that many times in the footer (a damaged file).
+std::string assemble_file(const fb::TableBuilder& schema, const std::vector<EncodedBatch>& batches,
+                          int block_copies = 1);
 }  // namespace arrow_detail
 
 }  // namespace flexmap::data::av2

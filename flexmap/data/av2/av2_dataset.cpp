@@ -82,12 +82,7 @@ Sample Av2Dataset::load(int64_t index, const SampleRequest& request) const {
     view.camera.intrinsics = fit.apply(f.intrinsics);
     view.camera.cam_to_ego = f.cam_to_reference;
     view.ego_to_global = f.ego_to_city;
-    try {
-      view.gt = geometry::ego_elements_to_view(patch, view.camera, options().gt());
-      geometry::resample_elements(view.gt, p);
-    } catch (const Error& e) {
-      throw e.with_context(s.token + ": " + name);
-    }
+    view.gt = view_gt(patch, view.camera, options().gt(), p, s.token);
     if (request.with_images) {
       const std::string path = index_.log_dirs[static_cast<size_t>(s.log)] + "/sensors/cameras/" + name + "/" +
                                std::to_string(f.timestamp_ns) + ".jpg";

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <exception>
 #include <fstream>
+#include <mutex>
 #include <system_error>
 #include <thread>
 
@@ -131,9 +133,18 @@ Av2SplitIndex index_av2_split(const Av2Options& options, const std::string& spli
   }
   std::vector<LogResult> results(ids.size());
   std::atomic<size_t> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
   auto work = [&] {
-    for (size_t k; (k = next.fetch_add(1)) < ids.size();)
-      results[k] = index_log(options, dirs[k], ids[k], cameras, interval);
+    for (size_t k; (k = next.fetch_add(1)) < ids.size();) {
+      try {
+        results[k] = index_log(options, dirs[k], ids[k], cameras, interval);
+      } catch (...) {  // not a data problem (those are collected): stop and rethrow on the calling thread
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        next = ids.size();
+      }
+    }
   };
   std::vector<std::thread> pool;
   try {
@@ -143,6 +154,7 @@ Av2SplitIndex index_av2_split(const Av2Options& options, const std::string& spli
   }
   work();
   for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
   for (size_t k = 0; k < ids.size(); ++k) {
     LogResult& r = results[k];
     index.candidate_frames += r.candidates;

@@ -73,47 +73,45 @@ class BoundaryGraph {
     out_[a].push_back(b);
     ++in_degree_[static_cast<size_t>(b)];
   }
-  // Every simple path from a node without incoming edges to one without outgoing edges, grouped
-  // by source (node order), then by sink (node order).
-  std::vector<Points3> paths(const std::string& map_file, int64_t& budget) const {
+  // Every simple path from a node without incoming edges to one without outgoing edges, sources
+  // in node order, each source's paths in depth-first order (as networkx's all_simple_paths).
+  // `budget` bounds the paths and `steps` the search (a hostile graph could need exponential time).
+  std::vector<Points3> paths(const std::string& map_file, int64_t& budget, int64_t& steps) const {
     std::vector<Points3> out;
     for (size_t s = 0; s < points_.size(); ++s) {
       if (in_degree_[s] != 0) continue;
-      std::vector<std::pair<int, std::vector<int>>> found;  // (sink, path)
       std::vector<int> path{static_cast<int>(s)};
       std::vector<size_t> next{0};
       std::vector<char> on_path(points_.size(), 0);
       on_path[s] = 1;
       while (!path.empty()) {
-        const int n = path.back();
-        if (out_[static_cast<size_t>(n)].empty()) {
-          if (path.size() > 1) {
-            if (--budget < 0) {
-              throw input_error(map_file, "the divider graph has more than " + std::to_string(kMaxDividerPaths) +
-                                              " paths around one sample");
-            }
-            found.emplace_back(n, path);
+        if (--steps < 0) {
+          throw input_error(map_file, "the divider graph needs more than " + std::to_string(kMaxDividerSteps) +
+                                          " search steps around one sample");
+        }
+        const auto n = static_cast<size_t>(path.back());
+        if (out_[n].empty() && path.size() > 1 && next.back() == 0) {
+          if (--budget < 0) {
+            throw input_error(map_file, "the divider graph has more than " + std::to_string(kMaxDividerPaths) +
+                                            " paths around one sample");
           }
+          Points3 pts;
+          for (int m : path) pts.push_back(points_[static_cast<size_t>(m)]);
+          out.push_back(std::move(pts));
         }
         size_t& k = next.back();
-        if (k < out_[static_cast<size_t>(n)].size()) {
-          const int m = out_[static_cast<size_t>(n)][k++];
+        if (k < out_[n].size()) {
+          const int m = out_[n][k++];
           if (!on_path[static_cast<size_t>(m)]) {
             on_path[static_cast<size_t>(m)] = 1;
             path.push_back(m);
             next.push_back(0);
           }
         } else {
-          on_path[static_cast<size_t>(n)] = 0;
+          on_path[n] = 0;
           path.pop_back();
           next.pop_back();
         }
-      }
-      std::stable_sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-      for (const auto& f : found) {
-        Points3 pts;
-        for (int n : f.second) pts.push_back(points_[static_cast<size_t>(n)]);
-        out.push_back(std::move(pts));
       }
     }
     return out;
@@ -147,20 +145,18 @@ std::vector<Polyline> dividers(const GeosContext& ctx, const Av2Map& map, const 
     if (right_set.count(l->id)) left_set.erase(*l->right_neighbor);
   }
   std::vector<Polyline> lines;
-  int64_t budget = kMaxDividerPaths;
+  int64_t budget = kMaxDividerPaths, steps = kMaxDividerSteps;
   for (const bool left : {true, false}) {
     const auto& side = left ? lefts : rights;
     const auto& keep = left ? left_set : right_set;
     BoundaryGraph graph;
     auto boundary = [&](const LaneSegment& l) -> const Points3& { return left ? l.left : l.right; };
+    // Lane by lane (the node order decides the order of the sources): its boundary, then the
+    // links to its predecessors and successors on the same side.
     for (const LaneSegment* l : side) {
       if (!keep.count(l->id)) continue;
       const Points3& b = boundary(*l);
       for (size_t i = 1; i < b.size(); ++i) graph.edge(graph.node(b[i - 1]), graph.node(b[i]));
-    }
-    for (const LaneSegment* l : side) {
-      if (!keep.count(l->id)) continue;
-      const Points3& b = boundary(*l);
       for (int64_t p : l->predecessors) {
         const LaneSegment* pl = map.lane(p);
         if (pl && keep.count(p)) graph.edge(graph.node(boundary(*pl).back()), graph.node(b.front()));
@@ -170,9 +166,11 @@ std::vector<Polyline> dividers(const GeosContext& ctx, const Av2Map& map, const 
         if (sl && keep.count(s)) graph.edge(graph.node(b.back()), graph.node(boundary(*sl).front()));
       }
     }
-    for (const Points3& path : graph.paths(map.file, budget)) {
+    for (const Points3& path : graph.paths(map.file, budget, steps)) {
       ++num_paths;
-      const GeomPtr line = geometry::make_line(ctx, geometry::remove_duplicates(frame.to_ego(path)));
+      const Polyline ego = geometry::remove_duplicates(frame.to_ego(path));
+      if (ego.size() < 2) continue;  // vertical: its points differ in height only
+      const GeomPtr line = geometry::make_line(ctx, ego);
       const GeomPtr simple = geometry::simplify_preserving(ctx, line.get(), kSimplifyTolerance);
       for (Polyline& piece : geometry::clip_line(ctx, geometry::to_polyline(ctx, simple.get()), patch)) {
         lines.push_back(std::move(piece));
@@ -232,8 +230,14 @@ std::vector<Polygon> crossings(const GeosContext& ctx, const Av2Map& map, const 
       continue;
     }
     GeomPtr cut = geometry::intersection(ctx, geometry::make_polygon(ctx, Polygon{ring, {}}).get(), patch);
-    if (geometry::extract_polygons(ctx, cut.get()).empty()) continue;
-    const Box2 box = box_of(ring);
+    const auto parts = geometry::extract_polygons(ctx, cut.get());
+    if (parts.empty()) continue;
+    Box2 box = box_of(parts[0].exterior);  // of the cut crossing, as MapTRv2's index of the cut geometries
+    for (const auto& part : parts) {
+      const Box2 b = box_of(part.exterior);
+      box.lo = box.lo.cwiseMin(b.lo);
+      box.hi = box.hi.cwiseMax(b.hi);
+    }
     const Eigen::Vector2d dir = direction(ctx, cut.get());
     items.push_back(Item{std::move(cut), box, dir});
   }
@@ -260,7 +264,9 @@ std::vector<Polygon> crossings(const GeosContext& ctx, const Av2Map& map, const 
 
 }  // namespace
 
-Av2Layers extract_av2_layers(const Av2Map& map, const geometry::Rigid3& ego_to_city, double patch_size) {
+namespace {
+
+Av2Layers extract(const Av2Map& map, const geometry::Rigid3& ego_to_city, double patch_size) {
   const GeosContext& ctx = geometry::thread_geos_context();
   const geometry::Rigid3 city_to_ego = ego_to_city.inverse();
   const Frame frame{city_to_ego.rotation, city_to_ego.translation};
@@ -299,9 +305,22 @@ Av2Layers extract_av2_layers(const Av2Map& map, const geometry::Rigid3& ego_to_c
   return out;
 }
 
+}  // namespace
+
+Av2Layers extract_av2_layers(const Av2Map& map, const geometry::Rigid3& ego_to_city, double patch_size,
+                             const std::string& context) {
+  try {
+    return extract(map, ego_to_city, patch_size);
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    if (what.rfind(map.file, 0) == 0) throw;  // names the map already
+    throw e.with_context((context.empty() ? "" : context + ": ") + map.file);
+  }
+}
+
 std::vector<geometry::MapElement> av2_patch_elements(const Av2Map& map, const geometry::Rigid3& ego_to_city,
                                                      double patch_size, const std::string& context) {
-  const Av2Layers layers = extract_av2_layers(map, ego_to_city, patch_size);
+  const Av2Layers layers = extract_av2_layers(map, ego_to_city, patch_size, context);
   return geometry::build_patch_elements(layers.layers, geometry::Rigid3::identity(), patch_size, context);
 }
 

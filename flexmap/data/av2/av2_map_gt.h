@@ -39,13 +39,16 @@ struct Av2Layers {
   int64_t divider_paths = 0;                                            // before de-duplication
 };
 
-// Graphs with more simple paths than this are refused (a corrupt map; real logs have tens).
+// Graphs with more simple paths than this, or whose search takes more steps, are refused (a
+// corrupt map; a real log has tens of paths around a sample).
 constexpr int64_t kMaxDividerPaths = 20000;
+constexpr int64_t kMaxDividerSteps = 2000000;
 
 // The map elements of `map` around the ego pose (ego -> city) that can reach the patch_size
-// square, in the ego frame. Throws flexmap::Error (kInput) naming the map file for a divider graph
-// beyond kMaxDividerPaths. Uses the calling thread's GEOS context.
-Av2Layers extract_av2_layers(const Av2Map& map, const geometry::Rigid3& ego_to_city, double patch_size);
+// square, in the ego frame. Throws flexmap::Error (kInput) naming `context` (the sample) and the
+// map file, e.g. for a divider graph beyond kMaxDividerPaths. Uses the calling thread's GEOS context.
+Av2Layers extract_av2_layers(const Av2Map& map, const geometry::Rigid3& ego_to_city, double patch_size,
+                             const std::string& context = "");
 
 // Step 1 for an AV2 sample: the patch elements (ego frame) of build_patch_elements on the layers
 // above. `context` (the sample) prefixes errors.

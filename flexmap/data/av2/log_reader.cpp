@@ -47,6 +47,8 @@ PoseTrack PoseTrack::from_table(const Table& table) {
     if (k > 0 && t[r] == track.timestamps_.back()) {
       throw input_error(table.source(), "two poses at timestamp " + ns_str(t[r]));
     }
+    if (t[r] < 0)
+      throw input_error(table.source(), "row " + std::to_string(r) + ": a negative timestamp " + ns_str(t[r]));
     track.timestamps_.push_back(t[r]);
     track.poses_.push_back(pose_row(table, static_cast<int64_t>(r),
                                     table.source() + ": row " + std::to_string(r) + " (" + ns_str(t[r]) + ")"));
@@ -118,7 +120,8 @@ std::vector<int64_t> list_timestamps(const std::string& dir, const std::string& 
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw input_error(dir, "folder not found");
   std::vector<int64_t> out;
-  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const fs::directory_entry& entry = *it;
     const std::string name = entry.path().filename().string();
     if (name.size() <= extension.size() ||
         name.compare(name.size() - extension.size(), extension.size(), extension) != 0) {
@@ -126,8 +129,8 @@ std::vector<int64_t> list_timestamps(const std::string& dir, const std::string& 
     }
     const std::string stem = name.substr(0, name.size() - extension.size());
     int64_t t = 0;
-    const auto [end, err] = std::from_chars(stem.data(), stem.data() + stem.size(), t);
-    if (stem.empty() || stem[0] == '-' || err != std::errc() || end != stem.data() + stem.size()) {
+    const auto [stop, err] = std::from_chars(stem.data(), stem.data() + stem.size(), t);
+    if (stem.empty() || stem[0] == '-' || err != std::errc() || stop != stem.data() + stem.size()) {
       throw input_error(entry.path().string(), "the file name is not a timestamp in ns");
     }
     out.push_back(t);
@@ -156,8 +159,9 @@ Av2Log Av2Log::load(const std::string& dir, const std::vector<std::string>& came
   const std::string map_dir = dir + "/map";
   std::vector<std::string> archives;
   if (fs::is_directory(map_dir, ec)) {
-    for (const auto& entry : fs::directory_iterator(map_dir, ec)) {
-      const std::string name = entry.path().filename().string();
+    for (fs::directory_iterator it(map_dir, ec), end; !ec && it != end; it.increment(ec)) {
+      const std::string name = it->path().filename().string();
+      const fs::directory_entry& entry = *it;
       if (name.rfind("log_map_archive_", 0) == 0 && entry.path().extension() == ".json") {
         archives.push_back(entry.path().string());
       }

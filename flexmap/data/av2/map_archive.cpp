@@ -90,7 +90,7 @@ Av2Map Av2Map::parse(const std::string& content, const std::string& source) {
   Json root;
   try {
     root = Json::parse(content);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {  // parse_error, or out_of_range for a number beyond double
     throw input_error(source, std::string("malformed JSON: ") + e.what());
   }
   if (!root.is_object()) throw input_error(source, "a JSON object is expected");

@@ -92,12 +92,7 @@ Sample NuscenesDataset::load(int64_t index, const SampleRequest& request) const 
                                          static_cast<double>(h) / static_cast<double>(f.height));
     view.camera.cam_to_ego = f.cam_to_reference;
     view.ego_to_global = f.ego_to_global;
-    try {
-      view.gt = geometry::ego_elements_to_view(patch, view.camera, options().gt());
-      geometry::resample_elements(view.gt, p);
-    } catch (const Error& e) {
-      throw e.with_context(s.token + ": " + name);
-    }
+    view.gt = view_gt(patch, view.camera, options().gt(), p, s.token);
     if (request.with_images) {
       view.image = load_resized_image(root() + "/" + f.filename, f.width, f.height, h, w,
                                       options().nuscenes().reduced_decode(), "sample " + s.token);

@@ -1,0 +1,236 @@
+// The Argoverse 2 reader's figures (docs/datasets.md):
+//   bench_av2 log [--fixture DIR] [--work W] [--threads 2]
+//       One log at the release's scale, built from the fixture log (its real calibration, poses
+//       and map) with a sweep file every 100 ms and empty image files at 20 Hz per ring camera
+//       over the pose track (the index lists file names only): time to index it, time and
+//       samples/s to build its GT on 1 and `threads` threads, peak RSS, and the extrapolation to
+//       the 700 training logs.
+//   bench_av2 picture [--fixture DIR] [--out docs/av2_fixture_gt.png] [--pose 902]
+//       The GT of the fixture log at one pose, projected into the seven ring cameras (blank images at
+//       1/4 size) and drawn in each view frame (the picture in docs/datasets.md).
+//   bench_av2 arrow [--fixture DIR] [--repeat 300]
+//       Feather reads of the fixture's city_SE3_egovehicle.feather (LZ4_FRAME): MB/s and rows/s,
+//       next to liblz4's frame decompression of the same column bytes alone (the roof).
+// Peak memory is the process's maximum resident set (getrusage), read right after the step.
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "bench/bench_args.h"
+#include "flexmap/core/error.h"
+#include "flexmap/data/av2/arrow_reader.h"
+#include "flexmap/data/av2/arrow_writer.h"
+#include "flexmap/data/av2/av2_gt.h"
+#include "flexmap/data/av2/av2_index.h"
+#include "flexmap/data/av2/av2_map_gt.h"
+#include "flexmap/data/av2/log_reader.h"
+#include "flexmap/data/av2/lz4_frame.h"
+#include "flexmap/data/av2/map_archive.h"
+#include "flexmap/data/synthetic/sample_drawing.h"
+#include "flexmap/geometry/gt_pipeline.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace {
+
+using namespace flexmap;
+using namespace flexmap::data::av2;
+using Clock = std::chrono::steady_clock;
+namespace fs = std::filesystem;
+
+const char* kLog = "7fab2350-7eaf-3b7e-a39d-6937a4c1bede";
+
+double peak_rss_gib() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / (1024.0 * 1024.0);
+}
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+std::string fixture_log(int argc, char** argv) {
+  return bench::arg(argc, argv, "fixture", "tests/fixtures/av2/val") + "/" + kLog;
+}
+
+int bench_log(int argc, char** argv) {
+  const std::string src = fixture_log(argc, argv);
+  const std::string work = bench::arg(argc, argv, "work", "work_dirs/bench_av2");
+  const int threads = std::stoi(bench::arg(argc, argv, "threads", "2"));
+  const std::string dir = work + "/val/" + kLog;
+  fs::remove_all(work);
+  fs::create_directories(dir + "/sensors/lidar");
+  fs::copy(src + "/calibration", dir + "/calibration", fs::copy_options::recursive);
+  fs::copy(src + "/map", dir + "/map", fs::copy_options::recursive);
+  fs::copy_file(src + "/city_SE3_egovehicle.feather", dir + "/city_SE3_egovehicle.feather");
+  const PoseTrack poses = PoseTrack::from_table(read_arrow_file(dir + "/city_SE3_egovehicle.feather"));
+  const int64_t t0 = poses.timestamps().front(), t1 = poses.timestamps().back();
+  int64_t sweeps = 0, images = 0;
+  for (int64_t t = t0; t <= t1; t += 100000000, ++sweeps)
+    std::ofstream(dir + "/sensors/lidar/" + std::to_string(t) + ".feather");
+  for (size_t c = 0; c < ring_cameras().size(); ++c) {
+    const std::string cam_dir = dir + "/sensors/cameras/" + ring_cameras()[c];
+    fs::create_directories(cam_dir);
+    for (int64_t t = t0 + static_cast<int64_t>(c) * 2000000; t <= t1; t += 50000000, ++images) {
+      std::ofstream(cam_dir + "/" + std::to_string(t) + ".jpg");
+    }
+  }
+  std::printf("log %s: %lld poses, %lld sweeps, %lld ring images over %.1f s\n", kLog,
+              static_cast<long long>(poses.timestamps().size()), static_cast<long long>(sweeps),
+              static_cast<long long>(images), static_cast<double>(t1 - t0) * 1e-9);
+  data::Av2Options options;
+  options.root(work).excluded_logs_file("");
+  auto start = Clock::now();
+  const Av2SplitIndex index = index_av2_split(options, "val", {kLog}, ring_cameras(), 1, 1);
+  const double index_s = seconds_since(start);
+  if (!index.problems.empty()) throw input_error(dir, index.problems[0].str());
+  std::printf("  index: %.3f s (%lld samples, %lld dropped); peak RSS %.3f GiB\n", index_s,
+              static_cast<long long>(index.samples.size()), static_cast<long long>(index.dropped_frames),
+              peak_rss_gib());
+  geometry::GtOptions gt;
+  double gt_s[2] = {0, 0};
+  int64_t elements = 0;
+  for (int k = 0; k < 2; ++k) {
+    const int n = k == 0 ? 1 : threads;
+    start = Clock::now();
+    const data::GtCache cache = build_av2_gt_cache(index, gt, n, false, "GT");
+    gt_s[k] = seconds_since(start);
+    elements = cache.num_elements();
+    std::printf("  GT on %d thread(s): %.2f s, %.0f samples/s (%lld elements); peak RSS %.3f GiB\n", n, gt_s[k],
+                static_cast<double>(index.samples.size()) / gt_s[k], static_cast<long long>(elements), peak_rss_gib());
+  }
+  std::printf("  700 training logs: index %.0f s, GT %.0f min on 1 thread, %.0f min on %d\n", 700 * index_s,
+              700 * gt_s[0] / 60, 700 * gt_s[1] / 60, threads);
+  fs::remove_all(work);
+  return 0;
+}
+
+// Mean seconds of one parse of `bytes`.
+double read_seconds(const std::string& bytes, const std::string& name, int repeat, Table& t) {
+  const auto start = Clock::now();
+  for (int i = 0; i < repeat; ++i)
+    t = parse_arrow_file(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), name);
+  return seconds_since(start) / repeat;
+}
+
+size_t decoded_bytes(const Table& t) {
+  size_t n = 0;
+  for (const auto& c : t.columns()) n += c.values().size() + c.validity().size();
+  return n;
+}
+
+int bench_picture(int argc, char** argv) {
+  const std::string log = fixture_log(argc, argv);
+  const std::string out = bench::arg(argc, argv, "out", "docs/av2_fixture_gt.png");
+  const size_t k = static_cast<size_t>(std::stoll(bench::arg(argc, argv, "pose", "902")));
+  const PoseTrack poses = PoseTrack::from_table(read_arrow_file(log + "/city_SE3_egovehicle.feather"));
+  if (k >= poses.timestamps().size())
+    throw usage_error("--pose must be below " + std::to_string(poses.timestamps().size()));
+  const Calibration calib = Calibration::load(log);
+  std::string map_file;
+  for (const auto& e : fs::directory_iterator(log + "/map")) {
+    if (e.path().filename().string().rfind("log_map_archive_", 0) == 0) map_file = e.path().string();
+  }
+  const Av2Map map = Av2Map::load(map_file);
+  geometry::GtOptions gt;
+  const auto elements = av2_patch_elements(map, poses.at(poses.timestamps()[k], 0), gt.patch_size());
+  data::Sample sample;
+  sample.token = std::string(kLog) + "/" + std::to_string(poses.timestamps()[k]);
+  for (const auto& name : ring_cameras()) {
+    data::CameraView view;
+    view.name = name;
+    view.camera = calib.camera(name);
+    view.camera.intrinsics = view.camera.intrinsics.scaled(0.25, 0.25);
+    view.image = cv::Mat(static_cast<int>(view.camera.intrinsics.height),
+                         static_cast<int>(view.camera.intrinsics.width), CV_8UC3, cv::Scalar(96, 96, 96));
+    view.gt = geometry::ego_elements_to_view(elements, view.camera, gt);
+    geometry::resample_elements(view.gt, gt.eval_num_points());
+    sample.views.push_back(std::move(view));
+  }
+  cv::Mat picture = data::synthetic::draw_sample(sample, gt, 160);
+  cv::cvtColor(picture, picture, cv::COLOR_RGB2BGR);
+  if (!cv::imwrite(out, picture)) throw runtime_error(out, "cannot write PNG");
+  std::printf("%s (%zu patch elements)\n", out.c_str(), elements.size());
+  return 0;
+}
+
+int bench_arrow(int argc, char** argv) {
+  const std::string file = fixture_log(argc, argv) + "/city_SE3_egovehicle.feather";
+  const int repeat = std::stoi(bench::arg(argc, argv, "repeat", "300"));
+  std::ifstream in(file, std::ios::binary);
+  const std::string bytes{std::istreambuf_iterator<char>(in), {}};
+  Table t;
+  const double read_s = read_seconds(bytes, file, repeat, t);
+  const size_t decoded = decoded_bytes(t);
+  std::printf(
+      "arrow: the fixture's city_SE3_egovehicle.feather, %.0f KB, %lld rows; buffers: %lld LZ4, %lld stored raw\n",
+      bytes.size() / 1024.0, static_cast<long long>(t.num_rows()), static_cast<long long>(t.lz4_buffers),
+      static_cast<long long>(t.raw_buffers));
+  std::printf("  read: %.3f ms = %.0f MB/s of file, %.0f MB/s decoded, %.1f M rows/s\n", read_s * 1e3,
+              bytes.size() / 1e6 / read_s, decoded / 1e6 / read_s, t.num_rows() / 1e6 / read_s);
+  // A compressible table (sorted timestamps, smooth poses) of 1M rows, LZ4: the reader against
+  // liblz4 decompressing the same frames alone (the roof of a compressed read).
+  const int64_t n = 1000000;
+  std::vector<int64_t> ts(n);
+  std::vector<double> x(n), y(n);
+  for (int64_t i = 0; i < n; ++i) {
+    ts[static_cast<size_t>(i)] = 315966253572412942 + i * 50000000;
+    x[static_cast<size_t>(i)] = std::round(5000.0 + 0.01 * static_cast<double>(i)) / 100;
+    y[static_cast<size_t>(i)] = static_cast<double>(i % 1000);
+  }
+  Table big("big");
+  big.add(Column::integers("timestamp_ns", ColumnType::kInt64, ts))
+      .add(Column::floats("tx_m", ColumnType::kFloat64, x))
+      .add(Column::floats("ty_m", ColumnType::kFloat64, y));
+  const std::string big_bytes = serialize_arrow_file(big);
+  const int big_repeat = std::max(3, repeat / 30);
+  const double big_s = read_seconds(big_bytes, "big", big_repeat, t);
+  const size_t big_decoded = decoded_bytes(t);
+  std::vector<std::string> frames;
+  std::vector<size_t> sizes;
+  for (const auto& c : big.columns()) {
+    frames.push_back(lz4_frame_compress(c.values().data(), c.values().size()));
+    sizes.push_back(c.values().size());
+  }
+  std::vector<uint8_t> out(*std::max_element(sizes.begin(), sizes.end()));
+  auto start = Clock::now();
+  for (int i = 0; i < big_repeat; ++i) {
+    for (size_t k = 0; k < frames.size(); ++k) {
+      lz4_frame_decompress(reinterpret_cast<const uint8_t*>(frames[k].data()), frames[k].size(), out.data(), sizes[k]);
+    }
+  }
+  const double lz4_s = seconds_since(start) / big_repeat;
+  std::printf(
+      "  1M-row LZ4 table, %.1f MB file, %.1f MB decoded (buffers: %lld LZ4, %lld raw): read %.1f ms = %.0f MB/s "
+      "decoded; liblz4 alone %.1f ms = %.0f MB/s (the reader reaches %.0f %% of it)\n",
+      big_bytes.size() / 1e6, big_decoded / 1e6, static_cast<long long>(t.lz4_buffers),
+      static_cast<long long>(t.raw_buffers), big_s * 1e3, big_decoded / 1e6 / big_s, lz4_s * 1e3,
+      big_decoded / 1e6 / lz4_s, 100 * lz4_s / big_s);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string what = argc > 1 ? argv[1] : "";
+  try {
+    if (what == "log") return bench_log(argc, argv);
+    if (what == "arrow") return bench_arrow(argc, argv);
+    if (what == "picture") return bench_picture(argc, argv);
+    std::fprintf(stderr, "usage: bench_av2 log [--fixture DIR] [--work W] [--threads N] | arrow [--repeat N]\n");
+    return 2;
+  } catch (const Error& e) {
+    std::fprintf(stderr, "bench_av2: error: %s\n", e.what());
+    return e.exit_code();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_av2: error: %s\n", e.what());
+    return 2;
+  }
+}
