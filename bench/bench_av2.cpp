@@ -96,18 +96,21 @@ int bench_log(int argc, char** argv) {
               peak_rss_gib());
   geometry::GtOptions gt;
   double gt_s[2] = {0, 0};
-  int64_t elements = 0;
+  int64_t elements = 0, points = 0;
   for (int k = 0; k < 2; ++k) {
     const int n = k == 0 ? 1 : threads;
     start = Clock::now();
     const data::GtCache cache = build_av2_gt_cache(index, gt, n, false, "GT");
     gt_s[k] = seconds_since(start);
     elements = cache.num_elements();
-    std::printf("  GT on %d thread(s): %.2f s, %.0f samples/s (%lld elements); peak RSS %.3f GiB\n", n, gt_s[k],
-                static_cast<double>(index.samples.size()) / gt_s[k], static_cast<long long>(elements), peak_rss_gib());
+    points = cache.num_points();
+    std::printf("  GT on %d thread(s): %.2f s, %.0f samples/s (%lld elements, %lld points); peak RSS %.3f GiB\n", n,
+                gt_s[k], static_cast<double>(index.samples.size()) / gt_s[k], static_cast<long long>(elements),
+                static_cast<long long>(points), peak_rss_gib());
   }
-  std::printf("  700 training logs: index %.0f s, GT %.0f min on 1 thread, %.0f min on %d\n", 700 * index_s,
-              700 * gt_s[0] / 60, 700 * gt_s[1] / 60, threads);
+  std::printf("  700 training logs: index %.0f s, GT %.0f min on 1 thread, %.0f min on %d, cache %.2f GB\n",
+              700 * index_s, 700 * gt_s[0] / 60, 700 * gt_s[1] / 60, threads,
+              700 * (16.0 * points + 24.0 * elements) / 1e9);
   fs::remove_all(work);
   return 0;
 }
