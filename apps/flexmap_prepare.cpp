@@ -107,8 +107,8 @@ std::shared_ptr<const data::Dataset> prepare_av2(const data::DataOptions& option
   image = [val](int64_t i, size_t v) {
     const auto& index = val->index();
     const auto& s = index.samples[static_cast<size_t>(i)];
-    return index.log_dirs[static_cast<size_t>(s.log)] + "/sensors/cameras/" + index.cameras[v] + "/" +
-           std::to_string(s.cameras[v].timestamp_ns) + ".jpg";
+    return data::av2::camera_image_path(index.log_dirs[static_cast<size_t>(s.log)], index.cameras[v],
+                                        s.cameras[v].timestamp_ns);
   };
   return val;
 }

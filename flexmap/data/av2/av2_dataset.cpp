@@ -84,8 +84,7 @@ Sample Av2Dataset::load(int64_t index, const SampleRequest& request) const {
     view.ego_to_global = f.ego_to_city;
     view.gt = view_gt(patch, view.camera, options().gt(), p, s.token);
     if (request.with_images) {
-      const std::string path = index_.log_dirs[static_cast<size_t>(s.log)] + "/sensors/cameras/" + name + "/" +
-                               std::to_string(f.timestamp_ns) + ".jpg";
+      const std::string path = camera_image_path(index_.log_dirs[static_cast<size_t>(s.log)], name, f.timestamp_ns);
       view.image = load_fitted_image(path, fit, options().av2().reduced_decode(), "sample " + s.token);
     }
     out.views.push_back(std::move(view));

@@ -186,8 +186,8 @@ Av2Log Av2Log::load(const std::string& dir, const std::vector<std::string>& came
   return log;
 }
 
-std::string Av2Log::image_path(const std::string& camera, int64_t timestamp_ns) const {
-  return dir + "/sensors/cameras/" + camera + "/" + std::to_string(timestamp_ns) + ".jpg";
+std::string camera_image_path(const std::string& log_dir, const std::string& camera, int64_t timestamp_ns) {
+  return log_dir + "/sensors/cameras/" + camera + "/" + std::to_string(timestamp_ns) + ".jpg";
 }
 
 std::string find_log_dir(const std::string& root, const std::string& split, const std::string& log_id) {

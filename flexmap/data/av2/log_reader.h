@@ -71,9 +71,10 @@ struct Av2Log {
   // a missing calibration, pose or map file (or more than one map archive), a requested camera
   // without calibration or without an image folder, a file name that is not a timestamp.
   static Av2Log load(const std::string& dir, const std::vector<std::string>& cameras);
-
-  std::string image_path(const std::string& camera, int64_t timestamp_ns) const;
 };
+
+// <log dir>/sensors/cameras/<camera>/<timestamp_ns>.jpg
+std::string camera_image_path(const std::string& log_dir, const std::string& camera, int64_t timestamp_ns);
 
 // The folder of log `log_id`: <root>/<folder>/<log_id> for the first folder of {split, train,
 // val, test} that holds it (the official splits are disjoint); "" when none does.
