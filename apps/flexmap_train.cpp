@@ -8,6 +8,8 @@
 
 #include "flexmap/app/app.h"
 #include "flexmap/core/error.h"
+#include "flexmap/core/stop_signal.h"
+#include "flexmap/core/work_dir_lock.h"
 #include "flexmap/inference/model_evaluation.h"
 #include "flexmap/train/loss_curve.h"
 #include "flexmap/train/train_hooks.h"
@@ -22,6 +24,8 @@ int run_train(AppContext& ctx) {
   const auto& cli = ctx.cli;
   if (cli.flag("resume") && cli.value("load-from")) throw usage_error("--resume and --load-from are exclusive");
   std::string metrics;  // the last evaluation's folder (set by the evaluation hook)
+  const WorkDirLock lock(ctx.work_dir, "flexmap_train");
+  install_stop_handlers();
   train::Trainer trainer(trainer_options(opts), ctx.work_dir, resolved_config_yaml(opts));
   if (cli.flag("resume") && !trainer.resume()) {
     throw usage_error("--resume: no checkpoint in " + trainer.checkpoints_dir());
@@ -45,6 +49,12 @@ int run_train(AppContext& ctx) {
   if (std::filesystem::exists(log)) {
     train::write_loss_curve(curve, train::read_loss_log(log, train::is_headline_term),
                             "FlexMap training loss (" + opts.run().name() + ")");
+  }
+  if (const int signal = trainer.stopped_by()) {
+    std::printf("\nflexmap_train stopped by %s at step %lld\n  checkpoint: %s\n  continue with --resume\n",
+                stop_signal_name(signal), static_cast<long long>(trainer.step()), folder.c_str());
+    std::fflush(stdout);
+    return 128 + signal;  // the shell's convention for a run ended by a signal
   }
   std::printf("\nflexmap_train finished at step %lld\n  checkpoint: %s\n  log:        %s\n  loss curve: %s\n",
               static_cast<long long>(trainer.step()), folder.c_str(), log.c_str(), curve.c_str());

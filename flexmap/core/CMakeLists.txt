@@ -9,6 +9,8 @@ flexmap_area(core TORCH
     logging.cpp
     progress.cpp
     atomic_file.cpp
+    stop_signal.cpp
+    work_dir_lock.cpp
     command_line.cpp
     state_dict.cpp
     torch_zip.cpp

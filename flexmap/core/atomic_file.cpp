@@ -1,5 +1,6 @@
 #include "flexmap/core/atomic_file.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -11,6 +12,18 @@
 namespace fs = std::filesystem;
 
 namespace flexmap {
+namespace {
+
+// fsync of a file or a folder; false when it fails.
+bool sync_path(const std::string& path, bool folder) {
+  const int fd = ::open(path.c_str(), folder ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
+  if (fd < 0) return false;
+  const bool ok = ::fsync(fd) == 0;
+  ::close(fd);
+  return ok;
+}
+
+}  // namespace
 
 void write_file_atomic(const std::string& path, const std::function<void(std::ostream&)>& writer) {
   const fs::path target(path);
@@ -37,11 +50,17 @@ void write_file_atomic(const std::string& path, const std::function<void(std::os
       throw runtime_error(temp, "write failed (disk full?)");
     }
   }
+  // Durable before it is visible: the data reaches the disk, then the rename, then the folder entry.
+  if (!sync_path(temp, false)) {
+    std::remove(temp.c_str());
+    throw runtime_error(temp, "cannot flush to disk (disk full or I/O error)");
+  }
   fs::rename(temp, target, ec);
   if (ec) {
     std::remove(temp.c_str());
     throw runtime_error(path, "cannot rename temp file into place: " + ec.message());
   }
+  sync_path(target.has_parent_path() ? target.parent_path().string() : ".", true);
 }
 
 void write_file_atomic(const std::string& path, const std::string& content) {

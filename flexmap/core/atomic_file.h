@@ -1,6 +1,8 @@
 #pragma once
-// Atomic file writes: the content goes to "<path>.tmp.<pid>" first, is flushed, then renamed over
-// `path`, so a reader never sees a half-written config, checkpoint or cache file.
+// Atomic file writes: the content goes to "<path>.tmp.<pid>" first, is flushed and fsync'ed, then
+// renamed over `path` (and the folder fsync'ed), so a reader never sees a half-written config,
+// checkpoint or cache file, even after a crash or a power loss. A write that fails (a full disk)
+// throws and leaves `path` as it was.
 #include <functional>
 #include <ostream>
 #include <string>

@@ -214,9 +214,12 @@ void save_torch_zip(const std::string& path, const NamedTensors& tensors, bool o
   const std::string pkl = pickle_state_dict(tensors, ordered_dict);
   write_file_atomic(path, [&](std::ostream& out) {
     try {
+      // The writer function reports every byte as written: a short count makes libtorch's writer
+      // throw, and again from its destructor, which ends the process. A failed stream (a full
+      // disk) is caught after the last record instead (here and by write_file_atomic).
       serialize::PyTorchStreamWriter writer([&out](const void* buf, size_t n) -> size_t {
-        out.write(static_cast<const char*>(buf), static_cast<std::streamsize>(n));
-        return out ? n : 0;
+        if (out) out.write(static_cast<const char*>(buf), static_cast<std::streamsize>(n));
+        return n;
       });
       writer.writeRecord("data.pkl", pkl.data(), pkl.size());
       writer.writeRecord("byteorder", "little", 6);
@@ -225,6 +228,7 @@ void save_torch_zip(const std::string& path, const NamedTensors& tensors, bool o
         writer.writeRecord("data/" + std::to_string(i), t.data_ptr(), t.numel() * t.element_size());
       }
       writer.writeEndOfFile();
+      if (!out) throw runtime_error(path, "write failed (disk full?)");
     } catch (const c10::Error& e) {
       throw runtime_error(path, std::string("writing torch.save zip failed: ") + e.what_without_backtrace());
     }

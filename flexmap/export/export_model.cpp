@@ -215,7 +215,11 @@ std::string compare_outputs(const ExportOutputs& a, const ExportOutputs& b, doub
 
 void save_export(const torch::jit::Module& module, const nlohmann::json& metadata, const std::string& path) {
   torch::jit::ExtraFilesMap extra{{kMetadataFile, metadata.dump(2)}};
-  write_file_atomic(path, [&](std::ostream& out) { module.save(out, extra); });
+  // In memory first: libtorch's writer ends the process when its stream fails (a full disk), as it
+  // throws from a destructor; write_file_atomic reports such a failure as an error instead.
+  std::ostringstream bytes;
+  module.save(bytes, extra);
+  write_file_atomic(path, bytes.str());
 }
 
 LoadedExport load_export(const std::string& path, const torch::Device& device) {

@@ -40,23 +40,34 @@ std::string save_checkpoint(const std::string& checkpoints_dir, const torch::nn:
   const fs::path final_dir = fs::path(checkpoints_dir) / name;
   const fs::path tmp = fs::path(checkpoints_dir) / (name + ".tmp");
   std::error_code ec;
-  fs::remove_all(tmp, ec);
-  fs::create_directories(tmp);
-  save_state_dict((tmp / "model.pt").string(), module_tensors(model));
-  {
-    torch::serialize::OutputArchive archive;
-    optimizer.save(archive);
-    write_file_atomic((tmp / "optimizer.pt").string(), [&](std::ostream& out) { archive.save_to(out); });
+  fs::remove_all(tmp, ec);  // a write a crash interrupted
+  fs::create_directories(tmp, ec);
+  if (ec) throw runtime_error(tmp.string(), "cannot create the checkpoint folder: " + ec.message());
+  try {
+    save_state_dict((tmp / "model.pt").string(), module_tensors(model));
+    {
+      torch::serialize::OutputArchive archive;
+      optimizer.save(archive);
+      // Serialised in memory first: libtorch's archive writer ends the process when its stream
+      // fails (it throws from a destructor), so a full disk must meet write_file_atomic only.
+      std::ostringstream bytes;
+      archive.save_to(bytes);
+      write_file_atomic((tmp / "optimizer.pt").string(), bytes.str());
+    }
+    save_state_dict((tmp / "rng.pt").string(), {{"cpu", at::detail::getDefaultCPUGenerator().get_state()}});
+    nlohmann::json j;
+    j["step"] = state.step;
+    j["base_lr"] = state.base_lr;
+    j["sampler_position"] = state.step;
+    j["config"] = state.config_yaml;
+    write_file_atomic((tmp / "state.json").string(), j.dump(2) + "\n");
+  } catch (...) {  // a full disk: no partial folder is left; `latest` still names the previous checkpoint
+    fs::remove_all(tmp, ec);
+    throw;
   }
-  save_state_dict((tmp / "rng.pt").string(), {{"cpu", at::detail::getDefaultCPUGenerator().get_state()}});
-  nlohmann::json j;
-  j["step"] = state.step;
-  j["base_lr"] = state.base_lr;
-  j["sampler_position"] = state.step;
-  j["config"] = state.config_yaml;
-  write_file_atomic((tmp / "state.json").string(), j.dump(2) + "\n");
   fs::remove_all(final_dir, ec);
-  fs::rename(tmp, final_dir);
+  fs::rename(tmp, final_dir, ec);
+  if (ec) throw runtime_error(final_dir.string(), "cannot move the checkpoint into place: " + ec.message());
   write_file_atomic((fs::path(checkpoints_dir) / "latest").string(), name + "\n");
   return final_dir.string();
 }

@@ -75,6 +75,8 @@ void EvalHook::after_step(Trainer& trainer, const StepRecord& r) {
   if (interval > 0 && r.step % interval == 0 && r.step != last_step_) evaluate_(r.step, trainer.checkpoint());
 }
 
-void EvalHook::after_train(Trainer& trainer) { evaluate_(trainer.step(), trainer.last_checkpoint()); }
+void EvalHook::after_train(Trainer& trainer) {
+  if (trainer.stopped_by() == 0) evaluate_(trainer.step(), trainer.last_checkpoint());  // not when stopped early
+}
 
 }  // namespace flexmap::train

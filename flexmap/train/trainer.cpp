@@ -11,6 +11,7 @@
 #include <torch/cuda.h>
 
 #include "flexmap/core/error.h"
+#include "flexmap/core/stop_signal.h"
 #include "flexmap/data/dataset_factory.h"
 #include "flexmap/train/checkpoint.h"
 #include "flexmap/train/lr_schedule.h"
@@ -182,6 +183,13 @@ std::string Trainer::run(int64_t until_step) {
     r.data_s = data_s;
     history_.push_back(r);
     for (auto& hook : hooks_) hook->after_step(*this, r);
+    if (const int signal = stop_requested()) {
+      stopped_by_ = signal;
+      checkpoint();
+      spdlog::warn("{} at step {}: checkpoint {} written; --resume continues from it", stop_signal_name(signal), step_,
+                   last_checkpoint_);
+      break;
+    }
   }
   for (auto& hook : hooks_) hook->after_train(*this);
   return last_checkpoint_;

@@ -65,7 +65,11 @@ class Trainer {
   void load_from(const std::string& path);
 
   // Trains until train.max_iters (or `until_step` when > 0). Returns the last checkpoint folder.
+  // A stop request (SIGINT / SIGTERM, core/stop_signal.h) ends it after the current step with a
+  // checkpoint of that step; stopped_by() then names the signal and the hooks' final work
+  // (evaluation) is skipped.
   std::string run(int64_t until_step = 0);
+  int stopped_by() const { return stopped_by_; }
   // One optimisation step on `batch` (forward, loss, backward, clipping, AdamW) at the current
   // step's learning rate; advances step(). bench_train times it.
   StepRecord run_step(const TrainBatch& batch);
@@ -96,6 +100,7 @@ class Trainer {
   double base_lr_ = 0;
   int64_t step_ = 0;
   int64_t checkpoint_step_ = -1;
+  int stopped_by_ = 0;
   std::string last_checkpoint_;
   int64_t non_finite_in_row_ = 0;
   std::vector<StepRecord> history_;

@@ -5,6 +5,7 @@ flexmap_test(core TORCH
   test_config_reader.cpp
   test_progress.cpp
   test_atomic_file.cpp
+  test_work_dir_lock.cpp
   test_command_line.cpp
   test_state_dict.cpp
   test_torch_zip.cpp
