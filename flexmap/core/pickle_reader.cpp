@@ -3,6 +3,7 @@
 #include <cstring>
 #include <memory>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "flexmap/core/error.h"
 
@@ -54,6 +55,30 @@ torch::Dtype storage_dtype(const std::string& global, const std::string& context
   const auto it = kTypes.find(global);
   if (it == kTypes.end()) throw input_error(context, "unsupported storage type '" + global + "'");
   return it->second;
+}
+
+// The globals a state dict's pickle may name: the tensor rebuild functions, OrderedDict and the
+// storage types. Any other (os.system, builtins.eval, a class of the saving program) is refused
+// with its name, before anything could use it (this reader never runs code, but refusing keeps
+// it to state dicts and says why another file is not one).
+bool allowed_global(const std::string& name) {
+  static const std::unordered_set<std::string> kAllowed = {"collections.OrderedDict",
+                                                           "torch._utils._rebuild_tensor_v2",
+                                                           "torch._utils._rebuild_tensor",
+                                                           "torch._utils._rebuild_parameter",
+                                                           "torch._utils._rebuild_parameter_with_state",
+                                                           "torch.FloatStorage",
+                                                           "torch.DoubleStorage",
+                                                           "torch.HalfStorage",
+                                                           "torch.BFloat16Storage",
+                                                           "torch.LongStorage",
+                                                           "torch.IntStorage",
+                                                           "torch.ShortStorage",
+                                                           "torch.CharStorage",
+                                                           "torch.ByteStorage",
+                                                           "torch.BoolStorage"};
+  // Other tensor rebuilders are refused later with their own message ("unsupported tensor kind").
+  return kAllowed.count(name) > 0 || name.rfind("torch._utils._rebuild", 0) == 0;
 }
 
 // The unpickler: the protocol-2..4 opcodes that torch.save emits for a state dict.
@@ -168,6 +193,7 @@ class Unpickler {
           auto g = make(PyObj::Kind::kGlobal);
           const std::string module = line();
           g->s = module + "." + line();
+          check_global(g->s);
           push(g);
           break;
         }
@@ -175,6 +201,7 @@ class Unpickler {
           const Obj name = pop(), module = pop();
           auto g = make(PyObj::Kind::kGlobal);
           g->s = module->s + "." + name->s;
+          check_global(g->s);
           push(g);
           break;
         }
@@ -351,6 +378,13 @@ class Unpickler {
       v.push_back(x->i);
     }
     return v;
+  }
+
+  void check_global(const std::string& name) const {
+    if (!allowed_global(name)) {
+      fail("refused: the pickle names the global '" + name +
+           "', which a state dict does not (only tensor rebuilders, OrderedDict and storage types are accepted)");
+    }
   }
 
   Obj reduce(const Obj& fn, const Obj& args) const {

@@ -3,4 +3,5 @@ flexmap_test(app TORCH
   test_shipped_configs.cpp
   test_env_info.cpp
   test_layering.cpp
+  test_config_mutation.cpp
 )

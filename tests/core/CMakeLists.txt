@@ -9,5 +9,7 @@ flexmap_test(core TORCH
   test_command_line.cpp
   test_state_dict.cpp
   test_torch_zip.cpp
+  test_pickle_safety.cpp
+  test_state_dict_mutation.cpp
   test_safetensors.cpp
 )
