@@ -17,48 +17,12 @@
 #include "flexmap/core/safetensors.h"
 #include "flexmap/core/state_dict.h"
 #include "support/fixtures.h"
+#include "support/mutation.h"
 
 using namespace flexmap;
 
-namespace {
-
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string mutate(std::string bytes, std::mt19937_64& rng, int kind) {
-  const size_t at = rng() % bytes.size();
-  switch (kind) {
-    case 0:
-      bytes.resize(at);
-      break;
-    case 1:
-      for (int k = 0, n = 1 + static_cast<int>(rng() % 4); k < n; ++k)
-        bytes[rng() % bytes.size()] ^= static_cast<char>(1 << (rng() % 8));
-      break;
-    case 2: {  // a 4- or 8-byte word (zip sizes and offsets, the safetensors header length) set to an extreme value
-      const size_t w = rng() % 2 ? 8 : 4;
-      const uint64_t choices[] = {0, 1, ~uint64_t{0}, uint64_t{1} << 31, uint64_t{1} << 40, rng() % 100000, rng()};
-      const uint64_t v = choices[rng() % 7];
-      if (at + w <= bytes.size()) std::memcpy(&bytes[at], &v, w);
-      break;
-    }
-    default: {
-      const size_t n = 1 + rng() % 16;
-      if (rng() % 2) {
-        bytes.insert(at, std::string(n, static_cast<char>(rng())));
-      } else {
-        bytes.erase(at, n);
-      }
-    }
-  }
-  return bytes;
-}
-
-}  // namespace
+using testing::mutate_binary;
+using testing::read_bytes;
 
 TEST_CASE("seeded mutations of torch.save zips and safetensors files end in tensors or an error naming the file",
           "[core][mutation]") {
@@ -76,7 +40,7 @@ TEST_CASE("seeded mutations of torch.save zips and safetensors files end in tens
     const std::string path = dir + "/mutant_" + name;
     int ok = 0, refused = 0;
     for (int i = 0; i < 2000; ++i) {
-      std::ofstream(path, std::ios::binary | std::ios::trunc) << mutate(original, rng, i % 4);
+      std::ofstream(path, std::ios::binary | std::ios::trunc) << mutate_binary(original, rng, i % 5);
       try {
         const auto reader = open_state_dict(path);
         for (size_t k = 0; k < reader->tensors().size(); ++k) (void)reader->load(k).sum().item<double>();

@@ -14,11 +14,12 @@
 #include "flexmap/core/error.h"
 #include "flexmap/data/av2/arrow_reader.h"
 #include "flexmap/data/av2/arrow_writer.h"
-#include "mutation_support.h"
 #include "support/fixtures.h"
+#include "support/mutation.h"
 
 using namespace flexmap;
 using namespace flexmap::data::av2;
+using testing::mutate_binary;
 using testing::read_bytes;
 
 namespace {
@@ -48,43 +49,6 @@ std::string writer_made() {
   options.compression = ArrowCompression::kNone;
   options.rows_per_batch = 16;
   return serialize_arrow_file(t, options);
-}
-
-// One mutant of `bytes`.
-std::string mutate(std::string bytes, std::mt19937_64& rng, int kind) {
-  auto pos = [&] { return static_cast<size_t>(rng() % bytes.size()); };
-  switch (kind) {
-    case 0:  // truncation (the tail carries the footer, so cut anywhere)
-      bytes.resize(pos());
-      break;
-    case 1:  // 1-4 bit flips
-      for (int k = 0, n = 1 + static_cast<int>(rng() % 4); k < n; ++k)
-        bytes[pos()] ^= static_cast<char>(1 << (rng() % 8));
-      break;
-    case 2: {  // an aligned 4- or 8-byte word (offsets, lengths, counts) set to an extreme or random value
-      const size_t width = rng() % 2 ? 8 : 4;
-      const size_t at = pos() / width * width;
-      if (at + width > bytes.size()) break;
-      const uint64_t choices[] = {0, 1, ~uint64_t{0}, uint64_t{1} << 31, uint64_t{1} << 62, rng() % 4096, rng()};
-      const uint64_t v = choices[rng() % 7];
-      std::memcpy(&bytes[at], &v, width);
-      break;
-    }
-    case 3: {  // a run of random bytes written over the file
-      const size_t at = pos(), n = std::min<size_t>(1 + rng() % 32, bytes.size() - at);
-      for (size_t i = 0; i < n; ++i) bytes[at + i] = static_cast<char>(rng());
-      break;
-    }
-    default: {  // a byte run inserted or removed (shifts everything behind it)
-      const size_t at = pos(), n = 1 + rng() % 16;
-      if (rng() % 2) {
-        bytes.insert(at, std::string(n, static_cast<char>(rng())));
-      } else {
-        bytes.erase(at, n);
-      }
-    }
-  }
-  return bytes;
 }
 
 // Reads every value of a table, so a bad offset that got through would show under ASan.
@@ -121,7 +85,7 @@ TEST_CASE("seeded mutations of Feather files end in a table or an error naming t
   for (const auto& [name, original] : originals) {
     REQUIRE(original.size() > 1000);
     for (int i = 0; i < per_file; ++i) {
-      const std::string bytes = mutate(original, rng, i % 5);
+      const std::string bytes = mutate_binary(original, rng, i % 5);
       const auto start = std::chrono::steady_clock::now();
       try {
         const Table t = parse_arrow_file(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), name);

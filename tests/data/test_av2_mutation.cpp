@@ -15,40 +15,16 @@
 #include "flexmap/data/av2/av2_map_gt.h"
 #include "flexmap/data/av2/log_reader.h"
 #include "flexmap/data/av2/map_archive.h"
-#include "mutation_support.h"
+#include "support/mutation.h"
 
 using namespace flexmap;
 using namespace flexmap::data::av2;
 using testing::mutate;
+using testing::mutate_binary;
 using testing::read_bytes;
 using testing::run_variant;
 using testing::write_bytes;
 namespace fs = std::filesystem;
-
-namespace {
-
-// A binary edit: truncation, bit flips, or an aligned word set to an extreme value.
-std::string mutate_binary(std::string bytes, std::mt19937_64& rng) {
-  if (bytes.empty()) return bytes;
-  const size_t at = rng() % bytes.size();
-  switch (rng() % 3) {
-    case 0:
-      bytes.resize(at);
-      break;
-    case 1:
-      for (int k = 0, n = 1 + static_cast<int>(rng() % 4); k < n; ++k)
-        bytes[rng() % bytes.size()] ^= static_cast<char>(1 << (rng() % 8));
-      break;
-    default: {
-      const uint64_t v = rng() % 2 ? ~uint64_t{0} : rng();
-      const size_t w = at / 8 * 8;
-      if (w + 8 <= bytes.size()) std::memcpy(&bytes[w], &v, 8);
-    }
-  }
-  return bytes;
-}
-
-}  // namespace
 
 TEST_CASE("seeded mutations of the fixture's map archive end in success or an error naming it",
           "[data][av2][mutation]") {
@@ -94,7 +70,7 @@ TEST_CASE("seeded mutations of an AV2 log's files end in success or an error nam
   for (int i = 0; i < kVariants; ++i) {
     const size_t k = static_cast<size_t>(i) % files.size();
     const std::string name = fs::path(files[k]).filename().string();
-    write_bytes(files[k], k == 3 ? mutate(originals[k], rng) : mutate_binary(originals[k], rng));
+    write_bytes(files[k], k == 3 ? mutate(originals[k], rng) : mutate_binary(originals[k], rng, i % 5));
     const int r = run_variant(name, [&] {
       const auto idx = index_split(options, data::Split::kVal, 1);
       // A problem is reported, not thrown: rethrow the first so that its message is checked.

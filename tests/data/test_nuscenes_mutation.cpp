@@ -15,8 +15,8 @@
 #include "flexmap/data/nuscenes/nuscenes_index.h"
 #include "flexmap/data/nuscenes/tables.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
-#include "mutation_support.h"
 #include "nuscenes_test_support.h"
+#include "support/mutation.h"
 
 using namespace flexmap;
 using namespace flexmap::data::nuscenes;

@@ -1,6 +1,10 @@
 #pragma once
 // Pieces of the seeded mutation tests (docs/reliability.md): file bytes, one random edit of JSON
-// text, and the check that a variant ends in success or in a flexmap::Error naming the file.
+// text or of binary data, and the check that a variant ends in success or in a flexmap::Error
+// naming the file.
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <random>
@@ -56,6 +60,45 @@ inline std::string mutate(std::string text, std::mt19937_64& rng) {
 
 // Runs `attempt` on a mutant of `path`; returns 1 when it succeeded, 0 when it threw a
 // flexmap::Error naming `name`; anything else fails the test.
+// One binary edit of `bytes` of kind 0..4: a truncation, 1-4 bit flips, an aligned 4- or 8-byte
+// word (offsets, lengths, counts) set to an extreme or random value, a run of random bytes
+// written over the file, a byte run inserted or removed.
+inline std::string mutate_binary(std::string bytes, std::mt19937_64& rng, int kind) {
+  auto pos = [&] { return static_cast<size_t>(rng() % bytes.size()); };
+  switch (kind) {
+    case 0:  // truncation (the tail carries the footer, so cut anywhere)
+      bytes.resize(pos());
+      break;
+    case 1:  // 1-4 bit flips
+      for (int k = 0, n = 1 + static_cast<int>(rng() % 4); k < n; ++k)
+        bytes[pos()] ^= static_cast<char>(1 << (rng() % 8));
+      break;
+    case 2: {  // an aligned 4- or 8-byte word (offsets, lengths, counts) set to an extreme or random value
+      const size_t width = rng() % 2 ? 8 : 4;
+      const size_t at = pos() / width * width;
+      if (at + width > bytes.size()) break;
+      const uint64_t choices[] = {0, 1, ~uint64_t{0}, uint64_t{1} << 31, uint64_t{1} << 62, rng() % 4096, rng()};
+      const uint64_t v = choices[rng() % 7];
+      std::memcpy(&bytes[at], &v, width);
+      break;
+    }
+    case 3: {  // a run of random bytes written over the file
+      const size_t at = pos(), n = std::min<size_t>(1 + rng() % 32, bytes.size() - at);
+      for (size_t i = 0; i < n; ++i) bytes[at + i] = static_cast<char>(rng());
+      break;
+    }
+    default: {  // a byte run inserted or removed (shifts everything behind it)
+      const size_t at = pos(), n = 1 + rng() % 16;
+      if (rng() % 2) {
+        bytes.insert(at, std::string(n, static_cast<char>(rng())));
+      } else {
+        bytes.erase(at, n);
+      }
+    }
+  }
+  return bytes;
+}
+
 template <class F> int run_variant(const std::string& name, F&& attempt) {
   try {
     attempt();
