@@ -12,7 +12,6 @@
 //       Feather reads of the fixture's city_SE3_egovehicle.feather (LZ4_FRAME): MB/s and rows/s,
 //       next to liblz4's frame decompression of the same column bytes alone (the roof).
 // Peak memory is the process's maximum resident set (getrusage), read right after the step.
-#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -24,6 +23,7 @@
 #include <vector>
 
 #include "bench/bench_args.h"
+#include "bench/bench_memory.h"
 #include "flexmap/core/error.h"
 #include "flexmap/data/av2/arrow_reader.h"
 #include "flexmap/data/av2/arrow_writer.h"
@@ -31,6 +31,7 @@
 #include "flexmap/data/av2/av2_index.h"
 #include "flexmap/data/av2/av2_map_gt.h"
 #include "flexmap/data/av2/log_reader.h"
+#include "flexmap/data/av2/log_views.h"
 #include "flexmap/data/av2/lz4_frame.h"
 #include "flexmap/data/av2/map_archive.h"
 #include "flexmap/data/synthetic/sample_drawing.h"
@@ -41,18 +42,14 @@
 
 namespace {
 
+using flexmap::bench::peak_rss_gib;
+
 using namespace flexmap;
 using namespace flexmap::data::av2;
 using Clock = std::chrono::steady_clock;
 namespace fs = std::filesystem;
 
 const char* kLog = "7fab2350-7eaf-3b7e-a39d-6937a4c1bede";
-
-double peak_rss_gib() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_maxrss) / (1024.0 * 1024.0);
-}
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -144,19 +141,8 @@ int bench_picture(int argc, char** argv) {
   const Av2Map map = Av2Map::load(map_file);
   geometry::GtOptions gt;
   const auto elements = av2_patch_elements(map, poses.at(poses.timestamps()[k], 0), gt.patch_size());
-  data::Sample sample;
-  sample.token = std::string(kLog) + "/" + std::to_string(poses.timestamps()[k]);
-  for (const auto& name : ring_cameras()) {
-    data::CameraView view;
-    view.name = name;
-    view.camera = calib.camera(name);
-    view.camera.intrinsics = view.camera.intrinsics.scaled(0.25, 0.25);
-    view.image = cv::Mat(static_cast<int>(view.camera.intrinsics.height),
-                         static_cast<int>(view.camera.intrinsics.width), CV_8UC3, cv::Scalar(96, 96, 96));
-    view.gt = geometry::ego_elements_to_view(elements, view.camera, gt);
-    geometry::resample_elements(view.gt, gt.eval_num_points());
-    sample.views.push_back(std::move(view));
-  }
+  const data::Sample sample =
+      ring_gt_sample(elements, calib, gt, 0.25, std::string(kLog) + "/" + std::to_string(poses.timestamps()[k]));
   cv::Mat picture = data::synthetic::draw_sample(sample, gt, 160);
   cv::cvtColor(picture, picture, cv::COLOR_RGB2BGR);
   if (!cv::imwrite(out, picture)) throw runtime_error(out, "cannot write PNG");

@@ -6,7 +6,6 @@
 //                                                        the smoke size 84 x 294, reduced decode on
 //                                                        and off: frames / s
 // Peak memory is the process's maximum resident set (getrusage), read right after the step.
-#include <sys/resource.h>
 
 #include <atomic>
 #include <chrono>
@@ -23,6 +22,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "bench/bench_args.h"
+#include "bench/bench_memory.h"
 #include "flexmap/core/error.h"
 #include "flexmap/data/image_loader.h"
 #include "flexmap/data/nuscenes/nuscenes_dataset.h"
@@ -31,14 +31,10 @@
 
 namespace {
 
+using flexmap::bench::peak_rss_gib;
+
 using namespace flexmap;
 using Clock = std::chrono::steady_clock;
-
-double peak_rss_gib() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_maxrss) / (1024.0 * 1024.0);  // ru_maxrss is KiB on Linux
-}
 
 int bench_tables(int argc, char** argv) {
   const std::string dir = bench::arg(argc, argv, "dir", "");

@@ -8,7 +8,6 @@
 //   bench_vggt load --file PATH  strict load of a VGGT-1B state dict into a fresh module
 // FLOPs are counted as VGGT does: (4 + 2 * mlp_ratio) C^2 MACs per token per block (12 C^2 for
 // ViT-L) + 2 N^2 C MACs of attention per sequence of N tokens + the patchify conv; 1 MAC = 2 FLOPs.
-#include <sys/resource.h>
 #include <time.h>
 
 #include <algorithm>
@@ -21,6 +20,7 @@
 #include <torch/cuda.h>
 #include <torch/torch.h>
 
+#include "bench/bench_memory.h"
 #include "flexmap/app/env_info.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/state_dict.h"
@@ -30,6 +30,7 @@
 #include "flexmap/model/autocast.h"
 #include "flexmap/model/vggt/aggregator.h"
 
+using flexmap::bench::peak_rss_gib;
 using flexmap::model::vggt::Aggregator;
 using flexmap::model::vggt::AggregatorOptions;
 
@@ -56,12 +57,6 @@ double matmul_gflop_per_cpu_s() {
     best = std::max(best, 2.0 * 2048.0 * 2048.0 * 2048.0 / (cpu_s() - t0) * 1e-9);
   }
   return best;
-}
-
-double peak_rss_gib() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_maxrss) / (1024.0 * 1024.0);  // ru_maxrss is in KiB
 }
 
 AggregatorOptions preset(const std::string& name) {

@@ -37,6 +37,7 @@ flexmap_area(data
     av2/av2_gt.cpp
     av2/av2_dataset.cpp
     av2/av2_preflight.cpp
+    av2/log_views.cpp
   DEPS
     flexmap_geometry flexmap_core opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json PkgConfig::LZ4
 )

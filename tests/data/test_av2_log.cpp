@@ -13,6 +13,7 @@
 #include "flexmap/data/av2/arrow_reader.h"
 #include "flexmap/data/av2/av2_map_gt.h"
 #include "flexmap/data/av2/log_reader.h"
+#include "flexmap/data/av2/log_views.h"
 #include "flexmap/data/av2/map_archive.h"
 #include "flexmap/data/synthetic/sample_drawing.h"
 #include "flexmap/geometry/gt_pipeline.h"
@@ -130,18 +131,9 @@ TEST_CASE("AV2 GT of the fixture log at several timestamps, drawn", "[data][av2]
     CHECK(!layers.layers.dividers.empty());
     CHECK(!layers.layers.road_surfaces.empty());
     const auto elements = geometry::build_patch_elements(layers.layers, geometry::Rigid3::identity(), gt.patch_size());
-    data::Sample sample;
-    sample.token = "7fab2350/" + std::to_string(ts[k]);
+    const data::Sample sample = ring_gt_sample(elements, calib, gt, 0.25, "7fab2350/" + std::to_string(ts[k]));
     int64_t in_views = 0;
-    for (const auto& name : ring_cameras()) {
-      data::CameraView view;
-      view.name = name;
-      view.camera = calib.camera(name);
-      view.camera.intrinsics = view.camera.intrinsics.scaled(0.25, 0.25);
-      view.image = cv::Mat(static_cast<int>(view.camera.intrinsics.height),
-                           static_cast<int>(view.camera.intrinsics.width), CV_8UC3, cv::Scalar(90, 90, 90));
-      view.gt = geometry::ego_elements_to_view(elements, view.camera, gt);
-      geometry::resample_elements(view.gt, gt.eval_num_points());
+    for (const auto& view : sample.views) {
       for (const auto& e : view.gt) {
         classes_seen.insert(e.cls);
         for (const auto& p : e.points) {
@@ -150,7 +142,6 @@ TEST_CASE("AV2 GT of the fixture log at several timestamps, drawn", "[data][av2]
         }
       }
       in_views += static_cast<int64_t>(view.gt.size());
-      sample.views.push_back(std::move(view));
     }
     CHECK(in_views > 10);
     const cv::Mat picture = data::synthetic::draw_sample(sample, gt, 200);
