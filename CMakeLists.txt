@@ -4,8 +4,8 @@ project(flexmap_cpp VERSION 0.1.0 LANGUAGES CXX)
 # ---- options ---------------------------------------------------------------------------------
 option(FLEXMAP_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(FLEXMAP_USE_TCMALLOC "Link apps and tests against tcmalloc_minimal" ON)
-set(FLEXMAP_SANITIZE "" CACHE STRING "Sanitizer for project code: '', address or undefined")
-set_property(CACHE FLEXMAP_SANITIZE PROPERTY STRINGS "" address undefined)
+set(FLEXMAP_SANITIZE "" CACHE STRING "Sanitizer for project code: '', address, undefined or address,undefined")
+set_property(CACHE FLEXMAP_SANITIZE PROPERTY STRINGS "" address undefined "address,undefined")
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

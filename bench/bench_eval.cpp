@@ -128,6 +128,9 @@ void write_val_files(const std::string& dir, int64_t samples, int64_t points, in
     }
   }
   const double gen_s = seconds_since(t0);
+  // What an evaluation of a model (flexmap_eval --checkpoint, the trainer's) holds for one camera
+  // configuration at a time: its predictions and ground truth in memory.
+  const double frames_mib = rss_mib("VmRSS:");
   auto t = std::chrono::steady_clock::now();
   write_result_file(dir + "/predictions.json", pred, FileKind::kPredictions, threads);
   const double write_pred_s = seconds_since(t);
@@ -135,17 +138,23 @@ void write_val_files(const std::string& dir, int64_t samples, int64_t points, in
   write_result_file(dir + "/ground_truth.json", gt, FileKind::kGroundTruth, threads);
   const double write_gt_s = seconds_since(t);
   const double pred_mb = file_mb(dir + "/predictions.json"), gt_mb = file_mb(dir + "/ground_truth.json");
-  std::printf("generated %lld samples x %zu views x (50 predictions + 20 GT) x %lld points (%.1f s)\n",
-              static_cast<long long>(samples), cams.size(), static_cast<long long>(points), gen_s);
+  std::printf(
+      "generated %lld samples x %zu views x (50 predictions + 20 GT) x %lld points (%.1f s), %.0f MiB in memory\n",
+      static_cast<long long>(samples), cams.size(), static_cast<long long>(points), gen_s, frames_mib);
   std::printf(
       "wrote predictions %.0f MB in %.1f s (%.0f MB/s), ground truth %.0f MB in %.1f s (%.0f MB/s), %d threads\n",
       pred_mb, write_pred_s, pred_mb / write_pred_s, gt_mb, write_gt_s, gt_mb / write_gt_s, threads);
   std::printf(
       "{\"predictions_mb\": %.1f, \"ground_truth_mb\": %.1f, \"write_predictions_s\": %.2f, "
-      "\"write_ground_truth_s\": %.2f, \"write_mb_per_s\": %.0f}\n",
-      pred_mb, gt_mb, write_pred_s, write_gt_s, (pred_mb + gt_mb) / (write_pred_s + write_gt_s));
+      "\"write_ground_truth_s\": %.2f, \"write_mb_per_s\": %.0f, \"frames_in_memory_mib\": %.0f}\n",
+      pred_mb, gt_mb, write_pred_s, write_gt_s, (pred_mb + gt_mb) / (write_pred_s + write_gt_s), frames_mib);
   std::fflush(stdout);
 }
+
+// The memory the streamed evaluation may take beyond the ground truth it holds: the read blocks
+// ((threads + 2) x 8 MiB), the matches (a few numbers per prediction: ~70 MB for 36k frames x 50
+// predictions) and the metrics. Exceeding it makes --val-files exit 1.
+constexpr double kStreamingBoundMib = 256;
 
 // What flexmap_eval does with the pair, in a fresh process (its heap as the app's would be): read
 // both files, evaluate the 6-camera configuration, write the metrics.
@@ -198,6 +207,13 @@ int read_val_files(const std::string& dir, int threads, bool whole) {
   const double peak = rss_mib();
   const double touch = first_touch_s_per_gib();  // after the peak is read: its 1 GiB would count
   std::printf("memory: %.0f MiB after the ground truth, peak %.0f MiB\n", rss_gt, peak);
+  // The stated bound of the streamed evaluation (docs/reliability.md): the ground truth plus at
+  // most kStreamingBoundMib, whatever the size of the predictions.
+  const bool within = whole || peak - rss_gt <= kStreamingBoundMib;
+  if (!whole) {
+    std::printf("streaming bound: peak - ground truth = %.0f MiB, bound %.0f MiB: %s\n", peak - rss_gt,
+                kStreamingBoundMib, within ? "within" : "EXCEEDED");
+  }
   std::printf("machine: first touch of fresh memory %.2f s/GiB, i.e. about %.1f s of the total for the peak alone\n",
               touch, touch * peak / 1024.0);
   std::printf(
@@ -209,7 +225,7 @@ int read_val_files(const std::string& dir, int threads, bool whole) {
       whole ? (pred_mb + gt_mb) / (read_gt_s + read_pred_s) : gt_mb / read_gt_s,
       whole ? 2 * frames / (read_gt_s + read_pred_s) : frames / read_gt_s, report_s, total_s,
       r.configs[0].map.value_or(-1), rss_gt, peak, touch);
-  return 0;
+  return within ? 0 : 1;
 }
 
 }  // namespace

@@ -3,14 +3,21 @@
 
 add_library(flexmap_warnings INTERFACE)
 target_compile_options(flexmap_warnings INTERFACE -Wall -Wextra)
+# Sanitized builds compile project code at -O1 (the usual level for ASan: about half the compile
+# time of -O3, stack traces that still name every frame); libtorch itself is not instrumented.
 if(FLEXMAP_SANITIZE STREQUAL "address")
-  target_compile_options(flexmap_warnings INTERFACE -fsanitize=address -fno-omit-frame-pointer)
-  target_link_options(flexmap_warnings INTERFACE -fsanitize=address)
+  set(flexmap_sanitize_flags -fsanitize=address)
 elseif(FLEXMAP_SANITIZE STREQUAL "undefined")
-  target_compile_options(flexmap_warnings INTERFACE -fsanitize=undefined -fno-omit-frame-pointer)
-  target_link_options(flexmap_warnings INTERFACE -fsanitize=undefined)
+  set(flexmap_sanitize_flags -fsanitize=undefined -fno-sanitize-recover=undefined)
+elseif(FLEXMAP_SANITIZE STREQUAL "address,undefined")
+  set(flexmap_sanitize_flags -fsanitize=address,undefined -fno-sanitize-recover=undefined)
 elseif(NOT FLEXMAP_SANITIZE STREQUAL "")
-  message(FATAL_ERROR "FLEXMAP_SANITIZE must be empty, 'address' or 'undefined' (got '${FLEXMAP_SANITIZE}')")
+  message(FATAL_ERROR "FLEXMAP_SANITIZE must be empty, 'address', 'undefined' or 'address,undefined' "
+                      "(got '${FLEXMAP_SANITIZE}')")
+endif()
+if(flexmap_sanitize_flags)
+  target_compile_options(flexmap_warnings INTERFACE ${flexmap_sanitize_flags} -O1 -fno-omit-frame-pointer)
+  target_link_options(flexmap_warnings INTERFACE ${flexmap_sanitize_flags})
 endif()
 
 # The precompiled header: built once in flexmap_pch, reused by every target that includes torch.

@@ -1,6 +1,7 @@
 #include "flexmap/core/config_tree.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -20,9 +21,39 @@ namespace {
 constexpr const char* kBaseKey = "_base_";
 constexpr const char* kDeleteKey = "_delete_";
 
+// Limits on one config file (a real one is a few KB with a few hundred nodes). A file over
+// kMaxConfigBytes is refused before it is read; a document whose tree, with YAML aliases expanded
+// as the merge expands them, has more than kMaxConfigNodes nodes is refused before the merge (a
+// few lines of nested aliases make billions: "billion laughs"). yaml-cpp itself refuses nesting
+// deeper than about 2000 levels.
+constexpr std::uintmax_t kMaxConfigBytes = std::uintmax_t{1} << 20;
+constexpr int64_t kMaxConfigNodes = 100000;
+
+// Counts the nodes of `node` with aliases expanded; false once `budget` runs out.
+bool within_node_budget(const YAML::Node& node, int64_t& budget) {
+  if (--budget < 0) return false;
+  if (node.IsMap()) {
+    for (const auto& kv : node) {
+      if (!within_node_budget(kv.first, budget) || !within_node_budget(kv.second, budget)) return false;
+    }
+  } else if (node.IsSequence()) {
+    for (const auto& item : node) {
+      if (!within_node_budget(item, budget)) return false;
+    }
+  }
+  return true;
+}
+
 YAML::Node parse_yaml(const std::string& text, const std::string& source) {
   try {
-    return YAML::Load(text);
+    YAML::Node root = YAML::Load(text);
+    int64_t budget = kMaxConfigNodes;
+    if (!within_node_budget(root, budget)) {
+      throw config_error(source, "",
+                         "more than " + std::to_string(kMaxConfigNodes) +
+                             " YAML nodes (with aliases expanded): far larger than a config, refused");
+    }
+    return root;
   } catch (const YAML::Exception& e) {
     // yaml-cpp marks are 0-based.
     throw config_error(source, "",
@@ -37,6 +68,13 @@ std::string read_text(const fs::path& path, const std::string& included_from) {
     std::string msg = "cannot open config file";
     if (!included_from.empty()) msg += " (listed in _base_ of " + included_from + ")";
     throw config_error(path.string(), "", msg);
+  }
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (!ec && size > kMaxConfigBytes) {
+    throw config_error(path.string(), "",
+                       "config file of " + std::to_string(size) + " bytes, more than the " +
+                           std::to_string(kMaxConfigBytes >> 20) + " MiB limit: not a config, refused");
   }
   std::ostringstream ss;
   ss << in.rdbuf();

@@ -65,6 +65,8 @@ struct ResultFile {
 struct ReadOptions {
   int num_threads = 0;                   // frame-parsing threads; 0: one per core
   size_t block_bytes = size_t{8} << 20;  // read block = chunk of frames handed to a thread
+  // One frame's text at most (json::kMaxValueBytes): a longer one is refused at its offset.
+  size_t max_frame_bytes = size_t{256} << 20;
 };
 ResultFile read_result_file(const std::string& path, FileKind kind, const ReadOptions& options = {});
 // Only the meta object (the frames are not parsed; with "frames" before "meta" they are skipped by

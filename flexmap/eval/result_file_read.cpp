@@ -14,6 +14,8 @@
 
 namespace flexmap::eval {
 
+static_assert(ReadOptions{}.max_frame_bytes == json::kMaxValueBytes);
+
 namespace {
 
 // The frames of one chunk parsed up to the first problem (if any): kept, or handed to a consumer
@@ -222,18 +224,21 @@ std::string frame_key(const std::string& sample, const std::string& view) {
 }
 
 ResultFile read_result_file(const std::string& path, FileKind kind, const ReadOptions& options) {
-  return DocumentReader(json::Stream::open_file(path, options.block_bytes), kind, path,
+  return DocumentReader(json::Stream::open_file(path, options.block_bytes, options.max_frame_bytes), kind, path,
                         threading::resolve_threads(options.num_threads))
       .read();
 }
 
 ResultMeta read_result_meta(const std::string& path, FileKind kind, const ReadOptions& options) {
-  return DocumentReader(json::Stream::open_file(path, options.block_bytes), kind, path, 1, nullptr, true).read().meta;
+  return DocumentReader(json::Stream::open_file(path, options.block_bytes, options.max_frame_bytes), kind, path, 1,
+                        nullptr, true)
+      .read()
+      .meta;
 }
 
 ResultMeta stream_result_file(const std::string& path, FileKind kind, FrameConsumer& consumer,
                               const ReadOptions& options) {
-  return DocumentReader(json::Stream::open_file(path, options.block_bytes), kind, path,
+  return DocumentReader(json::Stream::open_file(path, options.block_bytes, options.max_frame_bytes), kind, path,
                         threading::resolve_threads(options.num_threads), &consumer)
       .read()
       .meta;
@@ -241,7 +246,7 @@ ResultMeta stream_result_file(const std::string& path, FileKind kind, FrameConsu
 
 ResultFile parse_result_text(std::string_view text, FileKind kind, const std::string& source,
                              const ReadOptions& options) {
-  return DocumentReader(json::Stream::from_text(text, options.block_bytes), kind, source,
+  return DocumentReader(json::Stream::from_text(text, options.block_bytes, options.max_frame_bytes), kind, source,
                         threading::resolve_threads(options.num_threads))
       .read();
 }

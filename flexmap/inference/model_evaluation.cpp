@@ -47,7 +47,10 @@ eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& 
                                                        std::to_string(dataset.size()) + ")"
                                                  : "";
   eval::EvalResult merged;
-  std::vector<std::pair<eval::NamedConfig, PredictionSet>> runs;
+  eval::DrawSettings ds;
+  ds.classes = eval_options.classes();
+  ds.bev_range = data_options.gt().bev_range();
+  ds.score_threshold = eval_options.score_threshold();
   for (const auto& name : eo.configs) {
     const auto it = data_options.camera_configs().find(name);
     if (it == data_options.camera_configs().end()) {
@@ -66,7 +69,11 @@ eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& 
     merged.thresholds = result.thresholds;
     for (auto& c : result.configs) merged.configs.push_back(std::move(c));
     for (auto& w : result.warnings) merged.warnings.push_back(std::move(w));
-    runs.emplace_back(config, std::move(set));
+    // Drawn now, so that one configuration's predictions are held at a time (docs/reliability.md:
+    // memory of an evaluation).
+    if (eval_options.vis() > 0) {
+      eval::write_config_pictures(dir, set.ground_truth, set.predictions, config, eval_options.vis(), ds, dir);
+    }
   }
   auto settings = eo.settings;
   settings.emplace_back("mode", "model predictions, top " + std::to_string(po.top_k) +
@@ -77,15 +84,6 @@ eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& 
   std::fflush(stdout);
   eval::write_reports(dir, merged, settings);
   spdlog::info("metrics written to {}/metrics.json and metrics.md", dir);
-  if (eval_options.vis() > 0) {
-    eval::DrawSettings ds;
-    ds.classes = eval_options.classes();
-    ds.bev_range = data_options.gt().bev_range();
-    ds.score_threshold = eval_options.score_threshold();
-    for (const auto& [config, set] : runs) {
-      eval::write_config_pictures(dir, set.ground_truth, set.predictions, config, eval_options.vis(), ds, dir);
-    }
-  }
   return merged;
 }
 

@@ -114,6 +114,29 @@ TEST_CASE("config file errors name the file", "[core][config]") {
   }
 }
 
+TEST_CASE("configs far larger than a config are refused before the merge", "[core][config]") {
+  const std::string dir = flexmap::testing::temp_dir("config_limits");
+  // "Billion laughs": 9 levels of 10 aliases each expand to 10^9 nodes; a few hundred bytes.
+  std::string bomb = "l0: &l0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int level = 1; level < 10; ++level) {
+    bomb += "l" + std::to_string(level) + ": &l" + std::to_string(level) + " [";
+    for (int k = 0; k < 10; ++k) bomb += (k ? ", *l" : "*l") + std::to_string(level - 1);
+    bomb += "]\n";
+  }
+  write(dir + "/bomb.yaml", bomb);
+  CHECK_THROWS_WITH(ConfigTree::load_file(dir + "/bomb.yaml"),
+                    dir +
+                        "/bomb.yaml: more than 100000 YAML nodes (with aliases expanded): far larger than a config, "
+                        "refused");
+  // A few aliases are fine.
+  write(dir + "/alias.yaml", "a: &cams [CAM_FRONT, CAM_BACK]\nb: *cams\n");
+  CHECK(ConfigTree::load_file(dir + "/alias.yaml").root()["b"].size() == 2);
+  // A file over 1 MiB (a dataset file passed as --config, say) is not read.
+  write(dir + "/huge.yaml", "a: \"" + std::string((size_t{1} << 20) + 10, 'x') + "\"\n");
+  CHECK_THROWS_WITH(ConfigTree::load_file(dir + "/huge.yaml"),
+                    dir + "/huge.yaml: config file of 1048592 bytes, more than the 1 MiB limit: not a config, refused");
+}
+
 TEST_CASE("malformed overrides are errors", "[core][config]") {
   auto tree = ConfigTree::from_string("a: {b: 1}\nc: 2\n", "x.yaml");
   CHECK_THROWS_WITH(tree.apply_override("a.b"), "--set a.b: an override must look like key.path=value");

@@ -241,3 +241,40 @@ TEST_CASE("a stream reports structural problems at their offset", "[core][json]"
   CHECK_THAT(error_of("[" + std::string(1000, '[')),
              Catch::Contains("nesting deeper than 128") && Catch::Contains("@129"));
 }
+
+TEST_CASE("a stream refuses a value longer than its limit at the value's start", "[core][json]") {
+  // Limit 1000 bytes, blocks of 64: the element at offset 12 (3000 bytes) is refused before the
+  // buffer grows past limit + one block; shorter elements around it pass.
+  const std::string big = "\"" + std::string(3000, 'x') + "\"";
+  const std::string text = "[\"short\",  " + big + ", 1]";
+  size_t seen = 0;
+  try {
+    Stream s = Stream::from_text(text, 64, 1000);
+    s.stream_array([&](ArrayChunk&& chunk) { seen += chunk.spans.size(); });
+    FAIL("no error");
+  } catch (const SyntaxError& e) {
+    CHECK_THAT(e.message, Catch::Contains("a single value longer than 1000 bytes"));
+    CHECK(e.offset == 11);
+  }
+  CHECK(seen == 1);  // the element before it was handed out first
+  // A value at the limit reads; the same limit holds for captured values.
+  const std::string at_limit = "[" + std::string(900, '1') + "]";
+  Stream ok = Stream::from_text(at_limit, 64, 1000);
+  CHECK(ok.stream_array([](ArrayChunk&&) {}) == 1);
+  const std::string object = "{\"k\": " + big + "}";
+  Stream captured = Stream::from_text(object, 64, 1000);
+  captured.expect('{', "{");
+  CHECK(captured.capture_value() == "\"k\"");
+  captured.expect(':', ":");
+  CHECK_THROWS_AS(captured.capture_value(), SyntaxError);
+  // An unterminated string is the usual way to get there: it is refused at its opening quote.
+  try {
+    const std::string unterminated = "[1, \"" + std::string(5000, 'y');
+    Stream s = Stream::from_text(unterminated, 64, 1000);
+    s.stream_array([](ArrayChunk&&) {});
+    FAIL("no error");
+  } catch (const SyntaxError& e) {
+    CHECK(e.offset == 4);
+  }
+  CHECK(flexmap::json::kMaxValueBytes == size_t{256} << 20);
+}

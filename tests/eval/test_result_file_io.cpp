@@ -262,6 +262,27 @@ TEST_CASE("malformed text names line and column, problems come in file order", "
              Catch::Contains("points[1][1]: value is not finite"));
 }
 
+TEST_CASE("a frame longer than ReadOptions::max_frame_bytes is refused at its line", "[eval][result_file]") {
+  ResultFile file = testing::random_file(5, 40, 6, 12, FileKind::kPredictions);
+  // Frame 20 gets 400 extra points (about 16 KB of text); the others are 1 to 3 KB.
+  auto& elements = file.frames[20].elements;
+  if (elements.empty()) elements.emplace_back().score = 0.5;
+  for (int k = 0; k < 400; ++k) elements[0].points.emplace_back(0.123456789 * k + 1e-3, -0.987654321 * k - 1e-3);
+  const std::string text = format_result_file(file, FileKind::kPredictions);
+  ReadOptions o;
+  o.block_bytes = 1024;
+  CHECK_NOTHROW(parse_result_text(text, FileKind::kPredictions, "f.json", o));
+  o.max_frame_bytes = 8192;
+  try {
+    parse_result_text(text, FileKind::kPredictions, "f.json", o);
+    FAIL("no error");
+  } catch (const Error& e) {
+    // Line 23: the meta and "frames" lines, then frames 0..19.
+    CHECK_THAT(e.what(), Catch::StartsWith("f.json: malformed JSON at line 23, column 3: a single value longer "
+                                           "than 8192 bytes"));
+  }
+}
+
 TEST_CASE("non-finite numbers and invalid UTF-8 are not written", "[eval][result_file]") {
   ResultFile f = testing::random_file(3, 4, 3, 5, FileKind::kPredictions);
   f.frames[2].elements.push_back(testing::element(0, {{0, 0}, {std::nan(""), 1}}, 0.5));

@@ -206,20 +206,28 @@ void BlockPool::give(std::unique_ptr<char[]> block) {
   if (free_.size() < 8) free_.push_back(std::move(block));
 }
 
-Stream::Stream(std::unique_ptr<Source> source, size_t block_bytes)
+Stream::Stream(std::unique_ptr<Source> source, size_t block_bytes, size_t max_value_bytes)
     : source_(std::move(source)),
       block_(std::max<size_t>(block_bytes, 64)),
+      max_value_(max_value_bytes),
       pool_(std::make_shared<BlockPool>(block_)) {}
 Stream::Stream(Stream&&) noexcept = default;
 Stream& Stream::operator=(Stream&&) noexcept = default;
 Stream::~Stream() = default;
 
-Stream Stream::open_file(const std::string& path, size_t block_bytes) {
-  return Stream(std::make_unique<FileSource>(path), block_bytes);
+Stream Stream::open_file(const std::string& path, size_t block_bytes, size_t max_value_bytes) {
+  return Stream(std::make_unique<FileSource>(path), block_bytes, max_value_bytes);
 }
 
-Stream Stream::from_text(std::string_view text, size_t block_bytes) {
-  return Stream(std::make_unique<TextSource>(text), block_bytes);
+Stream Stream::from_text(std::string_view text, size_t block_bytes, size_t max_value_bytes) {
+  return Stream(std::make_unique<TextSource>(text), block_bytes, max_value_bytes);
+}
+
+void Stream::fail_too_long(uint64_t value_offset) const {
+  const std::string limit = max_value_ % (size_t{1} << 20) == 0 ? std::to_string(max_value_ >> 20) + " MiB"
+                                                                : std::to_string(max_value_) + " bytes";
+  throw SyntaxError(value_offset, "a single value longer than " + limit +
+                                      " (json::kMaxValueBytes): far larger than expected, or unterminated");
 }
 
 uint64_t Stream::offset() const { return buf_base_ + pos_; }
@@ -233,9 +241,11 @@ void Stream::fail_too_deep(const char* at) const {
 
 bool Stream::fill(size_t& keep) {
   const size_t kept = len_ - keep;
+  if (kept > max_value_) fail_too_long(buf_base_ + keep);
   if (cap_ == 0 || cap_ < kept + block_ / 2) {
-    // Too little room left to read into: a bigger buffer (geometric, for one huge value).
-    const size_t cap = std::max(2 * cap_, kept + block_);
+    // Too little room left to read into: a bigger buffer (geometric, for one huge value, but not
+    // much past the longest value allowed).
+    const size_t cap = std::max(std::min(std::max(2 * cap_, kept + block_), max_value_ + block_), kept + block_ / 2);
     std::unique_ptr<char[]> bigger(cap == block_ ? pool_->take() : std::unique_ptr<char[]>(new char[cap]));
     if (kept > 0) std::memcpy(bigger.get(), buf_.get() + keep, kept);
     buf_ = std::move(bigger);
@@ -283,6 +293,7 @@ void Stream::scan_value(std::string* out) {
     const bool done = scan(p, buf_.get() + len_, s, too_deep);
     if (out != nullptr) out->append(start, p);
     pos_ = static_cast<size_t>(p - buf_.get());
+    if (out != nullptr && out->size() > max_value_) fail_too_long(offset() - out->size());
     if (done) return;
     size_t keep = pos_;
     if (!fill(keep)) {
@@ -373,6 +384,7 @@ size_t Stream::stream_array(const std::function<void(ArrayChunk&&)>& on_chunk) {
         const char* p = buf_.get() + pos_;
         const bool done = scan(p, buf_.get() + len_, s, too_deep);
         pos_ = static_cast<size_t>(p - buf_.get());
+        if (pos_ - element_start > max_value_) fail_too_long(buf_base_ + element_start);
         if (done) break;
         if (!more(element_start)) {
           if (s.kind == ScanState::Kind::kScalar) break;

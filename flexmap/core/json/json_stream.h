@@ -23,6 +23,13 @@
 
 namespace flexmap::json {
 
+// The longest single value the stream holds (an array element being cut, a captured value): far
+// beyond any real one (a result frame of 50 predictions x 100 points is ~0.2 MB, a nuScenes record
+// under 1 KB, a map-expansion layer element a few KB). Past it the stream stops with a SyntaxError
+// at the value's start, before its buffer grows further: a file far larger than expected (or with
+// a missing closing bracket or quote) cannot exhaust memory one value at a time.
+constexpr size_t kMaxValueBytes = size_t{256} << 20;
+
 // Read blocks, reused once a chunk is done with them: a fresh block for every 8 MiB of input
 // would be page-faulted (and zeroed by the kernel) again each time.
 class BlockPool {
@@ -63,9 +70,11 @@ struct ArrayChunk {
 class Stream {
  public:
   // Throws flexmap::Error (kInput) "<path>: cannot open file".
-  static Stream open_file(const std::string& path, size_t block_bytes = size_t{8} << 20);
+  static Stream open_file(const std::string& path, size_t block_bytes = size_t{8} << 20,
+                          size_t max_value_bytes = kMaxValueBytes);
   // `text` must outlive the stream.
-  static Stream from_text(std::string_view text, size_t block_bytes = size_t{8} << 20);
+  static Stream from_text(std::string_view text, size_t block_bytes = size_t{8} << 20,
+                          size_t max_value_bytes = kMaxValueBytes);
 
   Stream(Stream&&) noexcept;
   Stream& operator=(Stream&&) noexcept;
@@ -96,7 +105,7 @@ class Stream {
   struct Source;
 
  private:
-  Stream(std::unique_ptr<Source> source, size_t block_bytes);
+  Stream(std::unique_ptr<Source> source, size_t block_bytes, size_t max_value_bytes);
   // Reads more input after buf_[keep, len_), which is moved to the front of the buffer (keep <=
   // pos_; `keep` is updated to its new place). Returns false at the end of the input.
   bool fill(size_t& keep);
@@ -107,9 +116,12 @@ class Stream {
   [[noreturn]] void fail(const std::string& message) const;
   // A bracket at `at` (inside the buffer) opens a level past kMaxDepth.
   [[noreturn]] void fail_too_deep(const char* at) const;
+  // The value starting at `value_offset` is longer than max_value_.
+  [[noreturn]] void fail_too_long(uint64_t value_offset) const;
 
   std::unique_ptr<Source> source_;
   size_t block_;
+  size_t max_value_;
   std::shared_ptr<BlockPool> pool_;
   std::unique_ptr<char[]> buf_;
   size_t cap_ = 0, len_ = 0, pos_ = 0;
