@@ -1,5 +1,7 @@
 // flexmap_eval: Evaluate a checkpoint or prediction files: per-view Chamfer AP and scene-level mIoU.
-//   flexmap_eval --config C --checkpoint CKPT [--configs front,all6] [--vis N]        (a) run a model
+//   flexmap_eval --config C --checkpoint CKPT [--configs front,all6] [--vis N] [--nproc N]  (a) run a model
+//     (a) runs on several processes too: --nproc N on this host, or under torchrun / srun; the
+//     ranks predict disjoint shares of the samples and rank 0 scores them (docs/distributed.md).
 //   flexmap_eval --config C --predictions P --ground-truth G [--configs front,all6] [--vis N]  (b), (c)
 // P may hold view-frame predictions or an external method's ego-frame ones (meta.frame "ego").
 // Writes metrics.json, metrics.md, <config>/metrics.json and vis/ into the work dir (docs/evaluation.md).
@@ -14,6 +16,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "flexmap/app/app.h"
+#include "flexmap/app/distributed_setup.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/state_dict.h"
 #include "flexmap/eval/drawing.h"
@@ -93,13 +96,15 @@ int run_checkpoint(AppContext& ctx, const std::string& checkpoint) {
   eo.settings = {{"config", ctx.cli.config_file() + " (resolved: " + ctx.work_dir + "/config.yaml)"},
                  {"checkpoint", checkpoint}};
   model::FlexMap net(opts.model());
-  net->to(torch::Device(opts.run().device()));
+  const std::string device = rank_device(opts.run().device(), ctx.dist);
+  net->to(torch::Device(device));
   const std::string file = train::model_file(checkpoint);
   LoadOptions lo;
   lo.strict = true;
   load_state_dict(*net, file, lo);
   spdlog::info("model weights from {}", file);
-  inference::evaluate_model(net, opts.data(), opts.eval(), eo, ctx.work_dir);
+  const auto comm = connect_ranks(opts, ctx.dist, device);
+  inference::evaluate_model(net, opts.data(), opts.eval(), eo, ctx.work_dir, comm.get());
   return 0;
 }
 
@@ -114,6 +119,11 @@ int run_eval(AppContext& ctx) {
     throw usage_error("--checkpoint and --predictions/--ground-truth are exclusive (see flexmap_eval --help)");
   }
   if (checkpoint) return run_checkpoint(ctx, *checkpoint);
+  if (ctx.dist.distributed()) {
+    throw usage_error(
+        "a multi-process launch (--nproc, torchrun, srun) applies to --checkpoint only; "
+        "--predictions / --ground-truth run in one process");
+  }
   if (!pred_path || !gt_path) {
     throw usage_error(
         "give --predictions FILE and --ground-truth FILE (or --checkpoint FILE) (see flexmap_eval --help)");
@@ -194,6 +204,8 @@ int main(int argc, char** argv) {
       {"predictions", "FILE", "predictions JSON (docs/design.md 4.1; view or ego frame) to score", false},
       {"ground-truth", "FILE", "ground-truth JSON to score against", false},
       {"configs", "LIST", "camera configurations to evaluate, comma separated (default eval.camera_configs)", false},
-      {"vis", "N", "write pictures for the first N samples of each configuration", false}};
+      {"vis", "N", "write pictures for the first N samples of each configuration", false},
+      {"nproc", "N", "with --checkpoint: N processes on this host share the samples (docs/distributed.md)", false}};
+  if (const auto code = flexmap::launch_if_requested(spec.name, argc, argv)) return *code;
   return flexmap::run_app(spec, argc, argv, run_eval);
 }

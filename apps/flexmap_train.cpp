@@ -1,12 +1,17 @@
 // flexmap_train: Train FlexMap (multi-config dynamic batching, checkpoints, --resume), then
 // evaluate the final model on the validation split (eval.camera_configs) and plot the loss curve.
 //   flexmap_train --config configs/smoke.yaml [--resume | --load-from FILE] [--max-iters N] [--no-eval]
+//                 [--nproc N]
+// Multi-process (docs/distributed.md): under torchrun / srun every process is one rank; --nproc N
+// starts N ranks on this host itself.
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include <spdlog/spdlog.h>
 
 #include "flexmap/app/app.h"
+#include "flexmap/app/distributed_setup.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/stop_signal.h"
 #include "flexmap/core/work_dir_lock.h"
@@ -24,9 +29,14 @@ int run_train(AppContext& ctx) {
   const auto& cli = ctx.cli;
   if (cli.flag("resume") && cli.value("load-from")) throw usage_error("--resume and --load-from are exclusive");
   std::string metrics;  // the last evaluation's folder (set by the evaluation hook)
-  const WorkDirLock lock(ctx.work_dir, "flexmap_train");
+  // Rank 0 holds the work dir's lock for the whole run.
+  std::optional<WorkDirLock> lock;
+  if (ctx.dist.rank == 0) lock.emplace(ctx.work_dir, "flexmap_train");
   install_stop_handlers();
-  train::Trainer trainer(trainer_options(opts), ctx.work_dir, resolved_config_yaml(opts));
+  auto to = trainer_options(opts);
+  to.device = rank_device(to.device, ctx.dist);
+  const auto comm = connect_ranks(opts, ctx.dist, to.device);
+  train::Trainer trainer(to, ctx.work_dir, resolved_config_yaml(opts), comm);
   if (cli.flag("resume") && !trainer.resume()) {
     throw usage_error("--resume: no checkpoint in " + trainer.checkpoints_dir());
   }
@@ -40,10 +50,11 @@ int run_train(AppContext& ctx) {
                      {"checkpoint", folder},
                      {"step", std::to_string(step)}};
       const std::string dir = ctx.work_dir + "/eval/iter_" + std::to_string(step);
-      inference::evaluate_model(trainer.model(), opts.data(), opts.eval(), eo, dir);
+      inference::evaluate_model(trainer.model(), opts.data(), opts.eval(), eo, dir, comm.get());
       metrics = dir;
     }));
   const auto folder = trainer.run(until);
+  if (!trainer.is_main_process()) return trainer.stopped_by() ? 128 + trainer.stopped_by() : 0;
   const std::string log = ctx.work_dir + "/train_log.jsonl";
   const std::string curve = ctx.work_dir + "/loss_curve.png";
   if (std::filesystem::exists(log)) {
@@ -77,6 +88,9 @@ int main(int argc, char** argv) {
       {"resume", "", "continue from the latest checkpoint in the work dir", false},
       {"load-from", "FILE", "initialise the weights from a checkpoint folder or model file (weights only)", false},
       {"max-iters", "N", "stop after step N (a shorter run of the same schedule)", false},
-      {"no-eval", "", "skip the evaluation hook (periodic and final)", false}};
+      {"no-eval", "", "skip the evaluation hook (periodic and final)", false},
+      {"nproc", "N", "start N processes on this host, one rank each (docs/distributed.md)", false}};
+  // --nproc: this process only launches the ranks (each then runs the lines below).
+  if (const auto code = flexmap::launch_if_requested(spec.name, argc, argv)) return *code;
   return flexmap::run_app(spec, argc, argv, run_train);
 }

@@ -2,7 +2,7 @@
 add_library(flexmap INTERFACE)
 
 add_subdirectory(core)
-foreach(area geometry data model eval inference train export app)
+foreach(area distributed geometry data model eval inference train export app)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

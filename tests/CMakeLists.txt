@@ -34,7 +34,7 @@ function(flexmap_test area)
                        ENVIRONMENT "${FLEXMAP_TEST_ENV}")
 endfunction()
 
-foreach(area core geometry data model eval inference train export app apps)
+foreach(area core distributed geometry data model eval inference train export app apps)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

@@ -4,9 +4,10 @@ flexmap_area(app TORCH
   SOURCES
     experiment_config.cpp
     app.cpp
+    distributed_setup.cpp
     env_info.cpp
   DEPS
-    flexmap_core opencv_core GEOS::geos_c spdlog::spdlog
+    flexmap_core flexmap_distributed opencv_core GEOS::geos_c spdlog::spdlog
 )
 # A CUDA build of libtorch (TorchConfig found libc10_cuda): the CUDA allocator's statistics.
 if(C10_CUDA_LIBRARY)

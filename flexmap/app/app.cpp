@@ -22,9 +22,8 @@ std::string first_line(const std::string& text) {
   return nl == std::string::npos ? text : text.substr(0, nl);
 }
 
-void set_intra_op_threads(int64_t requested) {
-  // libtorch's default counts physical cores (1 on a 2-vCPU machine); 0 here means every core.
-  const int64_t n = requested > 0 ? requested : std::max<int64_t>(1, std::thread::hardware_concurrency());
+void set_intra_op_threads(int64_t n) {
+  // libtorch's default counts physical cores (1 on a 2-vCPU machine).
   if (at::get_num_threads() != n) torch::set_num_threads(static_cast<int>(n));
 }
 
@@ -34,10 +33,20 @@ void print_error(const std::string& app, const std::string& message) {
   std::fflush(stderr);
 }
 
+// The console level of a rank other than 0: its warnings and errors only.
+std::string rank_log_level(const dist::DistEnv& env, const std::string& level) {
+  if (env.rank == 0 || level == "error") return level;
+  return "warn";
+}
+
 int run_app_unguarded(const AppSpec& spec, int argc, char** argv, const std::function<int(AppContext&)>& body) {
-  init_logging({spec.name, "info", ""});
-  set_intra_op_threads(0);  // every core until the config says otherwise
-  AppContext ctx{spec, CommandLine::parse(spec, argc, argv), std::nullopt, ""};
+  const dist::DistEnv env = dist::read_dist_env();
+  const std::string tag = env.distributed() ? "rank " + std::to_string(env.rank) : "";
+  init_logging({spec.name, rank_log_level(env, "info"), "", tag});
+  // Every core (a local rank's share of them) until the config says otherwise.
+  const int64_t cores = std::max<int64_t>(1, std::thread::hardware_concurrency() / env.local_world_size);
+  set_intra_op_threads(cores);
+  AppContext ctx{spec, CommandLine::parse(spec, argc, argv), std::nullopt, "", env};
   if (ctx.cli.help_requested()) {
     std::fputs(CommandLine::help_text(spec).c_str(), stdout);
     return 0;
@@ -49,11 +58,12 @@ int run_app_unguarded(const AppSpec& spec, int argc, char** argv, const std::fun
     std::error_code ec;
     std::filesystem::create_directories(ctx.work_dir, ec);
     if (ec) throw runtime_error(ctx.work_dir, "cannot create work dir: " + ec.message());
-    init_logging({spec.name, run.log_level(), ctx.work_dir + "/log.txt"});
+    const bool main_process = env.rank == 0;
+    init_logging({spec.name, rank_log_level(env, run.log_level()), main_process ? ctx.work_dir + "/log.txt" : "", tag});
     const std::string resolved = ctx.work_dir + "/config.yaml";
-    write_file_atomic(resolved, resolved_config_yaml(ctx.config->options));
+    if (main_process) write_file_atomic(resolved, resolved_config_yaml(ctx.config->options));
     spdlog::info("{}: config {} is valid; resolved config written to {}", spec.name, ctx.cli.config_file(), resolved);
-    set_intra_op_threads(run.num_threads());
+    set_intra_op_threads(run.num_threads() > 0 ? run.num_threads() : cores);
     if (ctx.cli.check_config_only()) return 0;
   }
   return body(ctx);

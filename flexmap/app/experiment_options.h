@@ -9,6 +9,7 @@
 #include "flexmap/core/config_fields.h"
 
 #include "flexmap/data/data_options.h"
+#include "flexmap/distributed/dist_options.h"
 #include "flexmap/eval/eval_options.h"
 #include "flexmap/export/export_options.h"
 #include "flexmap/model/model_options.h"
@@ -51,11 +52,12 @@ struct ExperimentOptions {
   TORCH_ARG(train::TrainOptions, train) = {};
   TORCH_ARG(eval::EvalOptions, eval) = {};
   TORCH_ARG(export_::ExportOptions, export_options) = {};
+  TORCH_ARG(dist::DistOptions, dist) = {};
 
  public:
   template <class V> void visit(V& v) {
     v.required("run", run());
-    FLEXMAP_FIELDS(v, model, data, train, eval)
+    FLEXMAP_FIELDS(v, model, data, train, eval, dist)
     v("export", export_options());
     for (const auto& name : train().camera_configs()) {
       v.check(data().camera_configs().count(name) > 0, "train.camera_configs",

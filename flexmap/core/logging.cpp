@@ -13,7 +13,8 @@ namespace flexmap {
 void init_logging(const LogOptions& options) {
   std::vector<spdlog::sink_ptr> sinks;
   auto console = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
-  console->set_pattern("%^[%H:%M:%S %l]%$ %v");
+  console->set_pattern(options.tag.empty() ? std::string("%^[%H:%M:%S %l]%$ %v")
+                                           : "%^[%H:%M:%S %l " + options.tag + "]%$ %v");
   sinks.push_back(console);
   if (!options.log_file.empty()) {
     std::error_code ec;

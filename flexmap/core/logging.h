@@ -11,6 +11,7 @@ struct LogOptions {
   std::string app_name = "flexmap";
   std::string level = "info";  // trace | debug | info | warn | error
   std::string log_file;        // "" = console only
+  std::string tag;             // put in front of every console line, e.g. "rank 1" ("" = none)
 };
 
 // Installs the default logger. Safe to call again (e.g. once the work dir is known).

@@ -76,7 +76,8 @@ BatchPlan DynamicBatchSampler::plan(int64_t step) const {
   p.camera_config = c.name;
   p.cameras = c.cameras;
   p.num_frames = c.num_frames;
-  const int64_t b = options_.frames_per_batch / p.frames_per_sequence();
+  // Multi-process: the sequences of every rank's frames_per_batch, split among the ranks later.
+  const int64_t b = options_.num_ranks * options_.frames_per_batch / p.frames_per_sequence();
   // Latest frames with T-1 predecessors in their scene, by rejection. This ends: a T is kept only
   // when it fits the longest scene, so some sample has a full sequence (expected draws <= size).
   for (int64_t i = 0; i < b; ++i) {

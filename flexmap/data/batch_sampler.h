@@ -30,10 +30,14 @@ struct SamplerOptions {
   std::vector<std::string> camera_configs;       // names in `configs`
   std::map<std::string, double> config_weights;  // by configuration name; one not listed weighs 1
   std::vector<int64_t> num_frames;               // choices of T
-  int64_t frames_per_batch = 48;
-  int64_t min_frames_per_sequence = 1;   // S is never below this (train.min_frames; the paper: 2)
-  int64_t max_frames_per_sequence = 24;  // S never exceeds this (docs/design.md: S in 2..24)
+  int64_t frames_per_batch = 48;                 // per rank (device)
+  int64_t min_frames_per_sequence = 1;           // S is never below this (train.min_frames; the paper: 2)
+  int64_t max_frames_per_sequence = 24;          // S never exceeds this (docs/design.md: S in 2..24)
   uint64_t seed = 0;
+  // Multi-process training: a step holds B = floor(num_ranks x frames_per_batch / S) sequences,
+  // which the ranks split (at least one each, since S <= frames_per_batch); the pairs that fit
+  // stay those of one rank's frames_per_batch.
+  int64_t num_ranks = 1;
 };
 
 class DynamicBatchSampler {

@@ -5,6 +5,7 @@ flexmap_area(evaluation
     result_file_parse.cpp
     result_file_read.cpp
     result_file_write.cpp
+    frame_codec.cpp
     chamfer.cpp
     average_precision.cpp
     ego_predictions.cpp

@@ -6,5 +6,6 @@ flexmap_area(inference TORCH
     predict.cpp
     model_evaluation.cpp
   DEPS
-    flexmap_core flexmap_data flexmap_model flexmap_evaluation opencv_core opencv_imgproc opencv_imgcodecs
+    flexmap_core flexmap_distributed flexmap_data flexmap_model flexmap_evaluation opencv_core opencv_imgproc
+    opencv_imgcodecs
 )

@@ -7,6 +7,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/data/dataset_factory.h"
+#include "flexmap/eval/frame_codec.h"
 #include "flexmap/eval/pictures.h"
 #include "flexmap/inference/predict.h"
 
@@ -21,9 +22,26 @@ ModelEvalOptions model_eval_options(const eval::EvalOptions& eval, std::vector<s
   return eo;
 }
 
+namespace {
+
+// Rank 0 gets every rank's frames of `file` appended to its own, in rank order (the shards are
+// contiguous, so that is sample order); the other ranks' files are emptied. The frames travel as
+// exact bytes (eval/frame_codec.h).
+void gather_frames(eval::ResultFile& file, dist::Communicator& comm, const std::string& what) {
+  const auto parts = comm.gather_bytes(eval::encode_frames(file.frames), 0, what);
+  file.frames.clear();
+  for (size_t r = 0; r < parts.size(); ++r) {
+    for (auto& f : eval::decode_frames(parts[r], "rank " + std::to_string(r) + "'s " + what)) {
+      file.frames.push_back(std::move(f));
+    }
+  }
+}
+
+}  // namespace
+
 eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& data_options,
                                 const eval::EvalOptions& eval_options, const ModelEvalOptions& eo,
-                                const std::string& dir) {
+                                const std::string& dir, dist::Communicator* comm) {
   if (eval_options.bf16() && !model->parameters().front().is_cuda())
     throw config_error("", "eval.bf16", "bf16 autocast needs a CUDA device (the model is on the CPU)");
   // eval.bf16: the geometry transformer in bf16, the rest float32, for this evaluation only (the
@@ -42,6 +60,11 @@ eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& 
   po.sample_stride = eo.sample_stride;
   po.num_samples = eo.num_samples;
   po.classes = eval_options.classes();
+  if (comm) {
+    po.shard_rank = comm->rank();
+    po.shard_count = comm->world_size();
+  }
+  const bool main_process = !comm || comm->rank() == 0;
   const auto indices = predicted_indices(dataset.size(), po);
   const std::string which = po.sample_stride > 1 ? " (one in " + std::to_string(po.sample_stride) + " of " +
                                                        std::to_string(dataset.size()) + ")"
@@ -60,6 +83,11 @@ eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& 
     spdlog::info("evaluating {} ({} cameras) on {} validation samples{}", name, it->second.size(), indices.size(),
                  which);
     auto set = predict_dataset(model, dataset, config.second, po);
+    if (comm) {
+      gather_frames(set.predictions, *comm, name + " predictions");
+      gather_frames(set.ground_truth, *comm, name + " ground truth");
+      if (!main_process) continue;
+    }
     const std::string sub = (std::filesystem::path(dir) / name).string();
     eval::write_result_file(sub + "/predictions.json", set.predictions, eval::FileKind::kPredictions);
     eval::write_result_file(sub + "/ground_truth.json", set.ground_truth, eval::FileKind::kGroundTruth);
@@ -75,6 +103,10 @@ eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& 
       eval::write_config_pictures(dir, set.ground_truth, set.predictions, config, eval_options.vis(), ds, dir);
     }
   }
+  if (!main_process) {
+    comm->barrier("the barrier after the evaluation in " + dir);
+    return merged;
+  }
   auto settings = eo.settings;
   settings.emplace_back("mode", "model predictions, top " + std::to_string(po.top_k) +
                                     " per view by sigmoid score (no threshold), T = " + std::to_string(eo.num_frames));
@@ -84,6 +116,7 @@ eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& 
   std::fflush(stdout);
   eval::write_reports(dir, merged, settings);
   spdlog::info("metrics written to {}/metrics.json and metrics.md", dir);
+  if (comm) comm->barrier("the barrier after the evaluation in " + dir);
   return merged;
 }
 

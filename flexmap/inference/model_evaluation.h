@@ -4,10 +4,17 @@
 // configuration's cameras (predict.h); <dir>/<config>/predictions.json and ground_truth.json are
 // written (docs/design.md 4.1), scored with the evaluator, and the merged report goes to
 // <dir>/metrics.json and metrics.md (plus pictures under <dir>/vis/ when eval.vis > 0).
+//
+// Multi-process (`comm`): every rank predicts its contiguous share of the scored samples; the
+// frames are gathered to rank 0 in sample order (as exact bytes: eval/frame_codec.h), and rank 0
+// alone writes the files, scores and reports, so the metrics are
+// exactly those of one process. A barrier ends each evaluation; the other ranks return an empty
+// result.
 #include <string>
 #include <vector>
 
 #include "flexmap/data/data_options.h"
+#include "flexmap/distributed/communicator.h"
 #include "flexmap/eval/eval_options.h"
 #include "flexmap/eval/evaluator.h"
 #include "flexmap/eval/report.h"
@@ -29,6 +36,6 @@ ModelEvalOptions model_eval_options(const eval::EvalOptions& eval, std::vector<s
 // The validation split of `data` (data::make_dataset), scored with `eval`.
 eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& data_options,
                                 const eval::EvalOptions& eval_options, const ModelEvalOptions& eo,
-                                const std::string& dir);
+                                const std::string& dir, dist::Communicator* comm = nullptr);
 
 }  // namespace flexmap::inference

@@ -4,6 +4,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/core/progress.h"
+#include "flexmap/distributed/shard.h"
 #include "flexmap/inference/image_tensor.h"
 
 namespace flexmap::inference {
@@ -82,7 +83,12 @@ PredictionSet predict_dataset(model::FlexMap& model, const data::Dataset& datase
     file->meta.classes = options.classes;
     file->source = "<model>";
   }
-  const auto indices = predicted_indices(dataset.size(), options);
+  auto indices = predicted_indices(dataset.size(), options);
+  if (options.shard_count > 1) {
+    const auto [begin, end] =
+        dist::shard_range(static_cast<int64_t>(indices.size()), options.shard_rank, options.shard_count);
+    indices = std::vector<int64_t>(indices.begin() + begin, indices.begin() + end);
+  }
   const int64_t v = static_cast<int64_t>(cameras.size());
   const auto device = model->parameters().front().device();
   const auto& size = dataset.image_size();

@@ -24,6 +24,9 @@ struct PredictOptions {
   int64_t sample_stride = 1;  // samples 0, k, 2k, ... of the split
   int64_t num_samples = 0;    // at most N of them; 0 = all
   std::vector<std::string> classes = {"divider", "ped_crossing", "boundary"};
+  // Multi-process evaluation: this rank predicts its contiguous share of the scored samples
+  // (dist::shard_range over predicted_indices).
+  int shard_rank = 0, shard_count = 1;
 };
 
 struct PredictionSet {

@@ -17,5 +17,6 @@ flexmap_area(training TORCH
     loss_curve.cpp
     train_hooks.cpp
   DEPS
-    flexmap_core flexmap_geometry flexmap_data flexmap_model flexmap_evaluation flexmap_inference nlohmann_json::nlohmann_json
+    flexmap_core flexmap_distributed flexmap_geometry flexmap_data flexmap_model flexmap_evaluation flexmap_inference
+    nlohmann_json::nlohmann_json
 )

@@ -4,11 +4,33 @@
 #include <chrono>
 
 #include "flexmap/core/error.h"
+#include "flexmap/distributed/shard.h"
 #include "flexmap/inference/image_tensor.h"
 #include "flexmap/model/flexmap.h"
 #include "flexmap/train/pv_seg_targets.h"
 
 namespace flexmap::train {
+
+data::BatchPlan rank_share(const data::BatchPlan& plan, int rank, int world_size) {
+  if (world_size <= 1) return plan;
+  const auto [begin, end] = dist::shard_range(static_cast<int64_t>(plan.samples.size()), rank, world_size);
+  data::BatchPlan share = plan;
+  share.samples.assign(plan.samples.begin() + begin, plan.samples.begin() + end);
+  return share;
+}
+
+namespace {
+
+// The batch of `step` for this rank.
+TrainBatch rank_batch(const data::Dataset& dataset, const data::DynamicBatchSampler& sampler, int64_t step,
+                      const LoaderOptions& options) {
+  const auto plan = sampler.plan(step);
+  auto batch = build_batch(dataset, rank_share(plan, options.rank, options.world_size), options);
+  batch.step_sequences = static_cast<int64_t>(plan.samples.size());
+  return batch;
+}
+
+}  // namespace
 
 TrainBatch build_batch(const data::Dataset& dataset, const data::BatchPlan& plan, const LoaderOptions& options) {
   const auto start = std::chrono::steady_clock::now();
@@ -17,6 +39,7 @@ TrainBatch build_batch(const data::Dataset& dataset, const data::BatchPlan& plan
   const auto& size = dataset.image_size();
   TrainBatch batch;
   batch.plan = plan;
+  batch.step_sequences = b;
   // host: the batch is built by the loader's workers; the trainer moves it to its device
   batch.images = torch::empty({b, s, 3, size[0], size[1]}, torch::kFloat32);
   const auto ids = model::time_major_ids(v, t);
@@ -92,7 +115,7 @@ void BatchLoader::work() {
     }
     Result r;
     try {
-      r.batch = build_batch(*dataset_, sampler_.plan(step), options_);
+      r.batch = rank_batch(*dataset_, sampler_, step, options_);
     } catch (...) {
       r.error = std::current_exception();
     }
@@ -105,7 +128,7 @@ void BatchLoader::work() {
 }
 
 TrainBatch BatchLoader::next() {
-  if (workers_.empty()) return build_batch(*dataset_, sampler_.plan(next_return_++), options_);
+  if (workers_.empty()) return rank_batch(*dataset_, sampler_, next_return_++, options_);
   Result r;
   {
     std::unique_lock<std::mutex> lock(mutex_);

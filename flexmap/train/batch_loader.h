@@ -23,7 +23,8 @@
 namespace flexmap::train {
 
 struct TrainBatch {
-  data::BatchPlan plan;
+  data::BatchPlan plan;                // this rank's share of the step (all of it in one process)
+  int64_t step_sequences = 0;          // B of the whole step, over all ranks
   torch::Tensor images;                // [B, S, 3, H, W] float in [0, 1]
   torch::Tensor stream_ids, time_ids;  // [S] int64
   std::vector<ViewTargets> targets;    // B*S, index b*S + s
@@ -42,7 +43,13 @@ struct LoaderOptions {
   std::vector<int64_t> pv_seg_size;
   int64_t pv_seg_classes = 3;
   int pv_seg_thickness = 1;
+  // Multi-process training: each rank builds its contiguous share of every step's sequences
+  // (dist::shard_range); the plans stay those of (seed, step), whatever the number of ranks.
+  int rank = 0, world_size = 1;
 };
+
+// This rank's share of a step's plan (the plan itself for one rank).
+data::BatchPlan rank_share(const data::BatchPlan& plan, int rank, int world_size);
 
 // One batch of `plan` (used by the loader and by tests). Throws flexmap::Error when a planned
 // sample has fewer than T-1 predecessors in its scene.

@@ -34,10 +34,14 @@ std::string read_text(const std::string& path) {
 
 }  // namespace
 
+std::string checkpoint_folder(const std::string& checkpoints_dir, int64_t step) {
+  return (fs::path(checkpoints_dir) / ("iter_" + std::to_string(step))).string();
+}
+
 std::string save_checkpoint(const std::string& checkpoints_dir, const torch::nn::Module& model,
                             torch::optim::Optimizer& optimizer, const TrainerState& state) {
-  const std::string name = "iter_" + std::to_string(state.step);
-  const fs::path final_dir = fs::path(checkpoints_dir) / name;
+  const fs::path final_dir = checkpoint_folder(checkpoints_dir, state.step);
+  const std::string name = final_dir.filename().string();
   const fs::path tmp = fs::path(checkpoints_dir) / (name + ".tmp");
   std::error_code ec;
   fs::remove_all(tmp, ec);  // a write a crash interrupted

@@ -24,6 +24,9 @@ struct TrainerState {
   std::string config_yaml;  // resolved config of the run that wrote it
 };
 
+// The folder of step `step`'s checkpoint: <checkpoints_dir>/iter_<step>.
+std::string checkpoint_folder(const std::string& checkpoints_dir, int64_t step);
+
 // Writes the checkpoint of `state.step` under `checkpoints_dir`; returns its folder.
 std::string save_checkpoint(const std::string& checkpoints_dir, const torch::nn::Module& model,
                             torch::optim::Optimizer& optimizer, const TrainerState& state);

@@ -24,7 +24,7 @@ torch::Tensor pv_seg_loss(const torch::Tensor& logits, const torch::Tensor& targ
 
 LossTerms compute_loss(const torch::Tensor& logits_in, const torch::Tensor& points_in,
                        const std::vector<ViewTargets>& targets, const std::vector<std::string>& contexts,
-                       const LossOptions& o, const std::vector<double>& bev_range) {
+                       const LossOptions& o, const std::vector<double>& bev_range, const StepCounts* step_counts) {
   if (logits_in.dim() != 5 || points_in.dim() != 6 || points_in.size(5) != 2 ||
       !logits_in.sizes().slice(0, 4).equals(points_in.sizes().slice(0, 4)))
     throw runtime_error("loss", "expected logits [L, B, S, N, C] and points [L, B, S, N, P, 2], got " +
@@ -54,11 +54,14 @@ LossTerms compute_loss(const torch::Tensor& logits_in, const torch::Tensor& poin
   LossTerms terms;
   for (int64_t v = 0; v < V; ++v) terms.num_gt += bt.num_gt[v];
   const bool per_view = o.normalization() == "per_view";
+  // batch: over the whole step when this is one rank's share of it.
+  const int64_t step_views = step_counts ? step_counts->views : V,
+                step_gt = step_counts ? step_counts->num_gt : terms.num_gt;
   for (int64_t v = 0; v < V; ++v) {
     // per_view: 1 / n_v. batch: V / max(1, sum of n_v), so that the mean over views below is the
     // batch's sum divided by its GT count (MapTR's avg_factor).
     inv_norm[v] = per_view ? 1.0f / static_cast<float>(std::max<int64_t>(1, bt.num_gt[v]))
-                           : static_cast<float>(V) / static_cast<float>(std::max<int64_t>(1, terms.num_gt));
+                           : static_cast<float>(step_views) / static_cast<float>(std::max<int64_t>(1, step_gt));
   }
   const auto labels = bt.labels.to(torch::kCPU);
   const auto lab = labels.accessor<int64_t, 2>();

@@ -44,12 +44,20 @@ struct LossTerms {
   MatchedPairs matched;               // pred / gt / group undefined when no pair matched
 };
 
+// The views and GT elements of the whole step when this call sees one rank's share of it
+// (multi-process training): `batch` normalisation then divides by the step's GT count, so that
+// the ranks' share-weighted losses sum to the loss of the whole step.
+struct StepCounts {
+  int64_t views = 0, num_gt = 0;
+};
+
 // logits [L, B, S, N, C] raw, points [L, B, S, N, P, 2] in [0, 1]; targets and contexts [B*S],
 // index b*S + s (contexts may be empty). Computed in float32 on the inputs' device. Throws
 // flexmap::Error naming the view on mismatched shapes or a non-finite matching cost.
 LossTerms compute_loss(const torch::Tensor& logits, const torch::Tensor& points,
                        const std::vector<ViewTargets>& targets, const std::vector<std::string>& contexts,
-                       const LossOptions& options, const std::vector<double>& bev_range);
+                       const LossOptions& options, const std::vector<double>& bev_range,
+                       const StepCounts* step_counts = nullptr);
 
 // The auxiliary perspective-view segmentation term (MapTRv2's SimpleLoss): BCE-with-logits with
 // pos_weight, mean over every cell of logits [B, S, K, H', W'] against targets of the same shape

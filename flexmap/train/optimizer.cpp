@@ -46,7 +46,8 @@ std::unique_ptr<torch::optim::AdamW> make_optimizer(const torch::nn::Module& mod
   if (!(o.lr() > 0) || !(o.weight_decay() >= 0))
     throw config_error("", "train.optimizer", "lr must be > 0 and weight_decay >= 0");
   auto groups = split_parameters(module);
-  const auto defaults = torch::optim::AdamWOptions(o.lr()).betas({b[0], b[1]}).eps(1e-8).weight_decay(o.weight_decay());
+  const auto defaults =
+      torch::optim::AdamWOptions(o.lr()).betas({b[0], b[1]}).eps(o.eps()).weight_decay(o.weight_decay());
   std::vector<torch::optim::OptimizerParamGroup> param_groups;
   param_groups.emplace_back(groups.decay, std::make_unique<torch::optim::AdamWOptions>(defaults));
   auto no_decay = defaults;

@@ -22,6 +22,7 @@ struct OptimizerOptions {
   TORCH_ARG(double, lr) = 2e-4;
   TORCH_ARG(double, weight_decay) = 0.01;
   TORCH_ARG(std::vector<double>, betas) = {0.9, 0.999};
+  TORCH_ARG(double, eps) = 1e-8;        // AdamW's epsilon (torch.optim.AdamW's eps)
   TORCH_ARG(double, grad_clip) = 35.0;  // max global grad norm; 0 = off
   TORCH_ARG(int64_t, warmup_iters) = 500;
   TORCH_ARG(double, warmup_ratio) = 1.0 / 3.0;  // lr at step 0 = warmup_ratio * lr
@@ -30,10 +31,11 @@ struct OptimizerOptions {
 
  public:
   template <class V> void visit(V& v) {
-    FLEXMAP_FIELDS(v, lr, weight_decay, betas, grad_clip, warmup_iters, warmup_ratio, min_lr, reference_batch)
+    FLEXMAP_FIELDS(v, lr, weight_decay, betas, eps, grad_clip, warmup_iters, warmup_ratio, min_lr, reference_batch)
     v.check(lr() > 0, "lr", "must be > 0");
     v.check(weight_decay() >= 0, "weight_decay", "must be >= 0");
     v.check(betas().size() == 2, "betas", "must be [beta1, beta2]");
+    v.check(eps() > 0, "eps", "must be > 0");
     v.check(grad_clip() >= 0, "grad_clip", "must be >= 0");
     v.check(warmup_iters() >= 0, "warmup_iters", "must be >= 0");
     v.check(min_lr() >= 0 && min_lr() <= lr(), "min_lr", "must lie in [0, lr]");

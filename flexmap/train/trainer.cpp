@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <limits>
 
@@ -34,8 +35,13 @@ double peak_rss_gib() {
 
 }  // namespace
 
-Trainer::Trainer(const TrainerOptions& options, std::string work_dir, std::string config_yaml)
-    : options_(options), work_dir_(std::move(work_dir)), config_yaml_(std::move(config_yaml)), device_(options.device) {
+Trainer::Trainer(const TrainerOptions& options, std::string work_dir, std::string config_yaml,
+                 std::shared_ptr<dist::Communicator> comm)
+    : options_(options),
+      work_dir_(std::move(work_dir)),
+      config_yaml_(std::move(config_yaml)),
+      device_(options.device),
+      comm_(std::move(comm)) {
   model::vggt::check_pretrained_weights(options_.model.geometry());  // before building anything
   if (options_.train.bf16() && !device_.is_cuda()) {
     throw config_error("", "train.bf16", "bf16 autocast needs a CUDA device (run.device is '" + options.device + "')");
@@ -56,7 +62,13 @@ Trainer::Trainer(const TrainerOptions& options, std::string work_dir, std::strin
   spdlog::info("lr {:.3g} = {:.3g} x {} frames per step / reference batch {}", base_lr_,
                options_.train.optimizer().lr(), options_.train.frames_per_batch(),
                options_.train.optimizer().reference_batch());
-  register_hook(std::make_shared<LoggingHook>());
+  if (comm_) {
+    buckets_ = std::make_unique<dist::GradientBuckets>(trainable_, comm_->options().bucket_mb());
+    spdlog::info("distributed: {} ranks, gradients all-reduced in {} buckets ({:.1f} MB per step, {})",
+                 comm_->world_size(), buckets_->num_buckets(), static_cast<double>(buckets_->bytes()) / 1e6,
+                 comm_->backend());
+  }
+  if (is_main_process()) register_hook(std::make_shared<LoggingHook>());
   register_hook(std::make_shared<CheckpointHook>());
 }
 
@@ -78,16 +90,69 @@ bool Trainer::resume() {
 
 void Trainer::load_from(const std::string& path) { load_weights(path, *model_); }
 
+namespace {
+
+// GT elements of a batch's views.
+int64_t batch_num_gt(const TrainBatch& batch) {
+  int64_t n = 0;
+  for (const auto& t : batch.targets) n += t.num_gt();
+  return n;
+}
+
+}  // namespace
+
+void Trainer::agree_on_step(StepRecord& r, double share, bool finite) {
+  const int local_stop = stop_requested();
+  // [share-weighted loss, ranks with a non-finite loss, GT count, ranks asked to stop]
+  // host: read here; the communicator stages it on its device
+  std::vector<torch::Tensor> head = {torch::tensor(
+      {finite ? share * r.loss : 0.0, finite ? 0.0 : 1.0, static_cast<double>(r.num_gt), local_stop ? 1.0 : 0.0},
+      torch::kFloat64)};
+  comm_->all_reduce_sum(head, "the all-reduce of step " + std::to_string(r.step) + "'s loss");
+  const auto h = head[0].accessor<double, 1>();
+  r.num_gt = static_cast<int64_t>(std::llround(h[2]));
+  agreed_stop_ = h[3] > 0 ? (local_stop ? local_stop : SIGTERM) : 0;
+  if (h[1] > 0) {
+    r.loss = std::numeric_limits<double>::quiet_NaN();
+    return;
+  }
+  r.loss = h[0];
+  // The terms (the same names on every rank: one config), share-weighted like the loss.
+  std::vector<double> values;
+  for (const auto& kv : r.terms) values.push_back(share * kv.second);
+  // host: as above
+  std::vector<torch::Tensor> terms = {torch::tensor(values, torch::kFloat64)};
+  comm_->all_reduce_sum(terms, "the all-reduce of step " + std::to_string(r.step) + "'s loss terms");
+  const auto t = terms[0].accessor<double, 1>();
+  int64_t i = 0;
+  for (auto& kv : r.terms) kv.second = t[i++];
+}
+
 StepRecord Trainer::run_step(const TrainBatch& batch) {
   const auto& to = options_.train;
   const auto start = Clock::now();
   StepRecord r;
   r.step = step_ + 1;
-  r.frames = batch.images.size(0) * batch.images.size(1);
+  const int64_t sequences = batch.images.size(0), step_sequences = comm_ ? batch.step_sequences : sequences;
+  r.frames = step_sequences * batch.images.size(1);
   r.camera_config = batch.plan.camera_config;
   r.num_frames = batch.plan.num_frames;
   r.lr = learning_rate(to.optimizer(), step_, to.max_iters(), base_lr_);
   set_learning_rate(*optimizer_, r.lr);
+  // Multi-process: this rank's share of the step's views weights its loss, so that the gradients
+  // summed over the ranks are those of the whole step.
+  const double share = comm_ ? static_cast<double>(sequences) / static_cast<double>(step_sequences) : 1.0;
+  StepCounts counts;
+  const bool batch_norm = to.loss().normalization() == "batch";
+  if (comm_ && batch_norm) {
+    // `batch` normalisation divides by the whole step's GT count.
+    // host: read here; the communicator stages it on its device
+    std::vector<torch::Tensor> c = {torch::tensor(
+        {static_cast<double>(batch.targets.size()), static_cast<double>(batch_num_gt(batch))}, torch::kFloat64)};
+    comm_->all_reduce_sum(c, "the all-reduce of step " + std::to_string(r.step) + "'s GT count");
+    counts.views = static_cast<int64_t>(std::llround(c[0][0].item<double>()));
+    counts.num_gt = static_cast<int64_t>(std::llround(c[0][1].item<double>()));
+  }
 
   model_->train();
   // The forward autocasts as train.bf16 says (set_bf16 above); its outputs and the loss are float32.
@@ -98,21 +163,29 @@ StepRecord Trainer::run_step(const TrainBatch& batch) {
   // non-finite loss instead, so the step is skipped like any other.
   const bool finite_out = out.logits.isfinite().all().item<bool>() && out.points.isfinite().all().item<bool>();
   r.loss = std::numeric_limits<double>::quiet_NaN();
+  torch::Tensor total;
   if (finite_out) {
-    auto clock = Clock::now();
-    const auto step_loss = training_loss(out, batch, options_);
-    r.loss = step_loss.total.item<double>();
+    const auto clock = Clock::now();
+    const auto step_loss = training_loss(out, batch, options_, comm_ && batch_norm ? &counts : nullptr);
+    total = step_loss.total;
+    r.loss = total.item<double>();
     r.terms = step_loss.terms;
     r.num_gt = step_loss.num_gt;
     r.phases.loss = since(clock);
-    if (std::isfinite(r.loss)) {
+  }
+  if (comm_) agree_on_step(r, share, finite_out && std::isfinite(r.loss));
+  if (std::isfinite(r.loss)) {
+    auto clock = Clock::now();
+    (comm_ ? total * share : total).backward();
+    r.phases.backward = since(clock);
+    if (comm_) {
       clock = Clock::now();
-      step_loss.total.backward();
-      r.phases.backward = since(clock);
-      clock = Clock::now();
-      r.grad_norm = clip_gradients(trainable_, to.optimizer().grad_clip());
-      r.phases.optimizer = since(clock);
+      buckets_->all_reduce(*comm_);
+      r.phases.all_reduce = since(clock);
     }
+    clock = Clock::now();
+    r.grad_norm = clip_gradients(trainable_, to.optimizer().grad_clip());  // of the summed gradients
+    r.phases.optimizer = since(clock);
   }
   if (!std::isfinite(r.loss) || !std::isfinite(r.grad_norm)) {
     r.skipped = true;
@@ -144,14 +217,39 @@ StepRecord Trainer::run_step(const TrainBatch& batch) {
 
 std::string Trainer::checkpoint() {
   if (checkpoint_step_ == step_) return last_checkpoint_;
-  TrainerState state;
-  state.step = step_;
-  state.base_lr = base_lr_;
-  state.config_yaml = config_yaml_;
-  last_checkpoint_ = save_checkpoint(checkpoints_dir(), *model_, *optimizer_, state);
+  if (is_main_process()) {
+    TrainerState state;
+    state.step = step_;
+    state.base_lr = base_lr_;
+    state.config_yaml = config_yaml_;
+    last_checkpoint_ = save_checkpoint(checkpoints_dir(), *model_, *optimizer_, state);
+    spdlog::info("checkpoint {}", last_checkpoint_);
+  } else {
+    last_checkpoint_ = checkpoint_folder(checkpoints_dir(), step_);
+  }
+  // The other ranks go on once it is complete (a failed write ends rank 0, and so this barrier).
+  if (comm_) comm_->barrier("the barrier after the checkpoint of step " + std::to_string(step_));
   checkpoint_step_ = step_;
-  spdlog::info("checkpoint {}", last_checkpoint_);
   return last_checkpoint_;
+}
+
+void Trainer::synchronise_ranks() {
+  const int w = comm_->world_size();
+  // host: read here; the communicator stages it on its device
+  std::vector<torch::Tensor> steps = {torch::zeros({w}, torch::kFloat64)};
+  steps[0][comm_->rank()] = static_cast<double>(step_);
+  comm_->all_reduce_sum(steps, "the all-reduce of the ranks' first steps");
+  for (int r = 0; r < w; ++r) {
+    const auto other = static_cast<int64_t>(steps[0][r].item<double>());
+    if (other != step_) {
+      throw runtime_error(comm_->env().describe(), "starts at step " + std::to_string(step_) + " but rank " +
+                                                       std::to_string(r) + " at step " + std::to_string(other) +
+                                                       ": the ranks must share one work dir (--resume reads " +
+                                                       checkpoints_dir() + ")");
+    }
+  }
+  torch::NoGradGuard no_grad;
+  comm_->broadcast(trainable_, 0, "the broadcast of rank 0's parameters");
 }
 
 std::string Trainer::run(int64_t until_step) {
@@ -165,6 +263,7 @@ std::string Trainer::run(int64_t until_step) {
   so.min_frames_per_sequence = to.min_frames();
   so.frames_per_batch = to.frames_per_batch();
   so.seed = static_cast<uint64_t>(options_.seed);
+  so.num_ranks = comm_ ? comm_->world_size() : 1;
   data::DynamicBatchSampler sampler(options_.data.camera_configs(), so, dataset_->scenes());
   std::string draws;
   for (const auto& [s, p] : sampler.frames_per_sequence_distribution()) draws += fmt::format(" {}:{:.1f}%", s, 100 * p);
@@ -172,6 +271,11 @@ std::string Trainer::run(int64_t until_step) {
                draws);
   auto lo = loader_options(options_, *model_);
   lo.num_workers = to.num_workers();
+  if (comm_) {
+    lo.rank = comm_->rank();
+    lo.world_size = comm_->world_size();
+    synchronise_ranks();
+  }
   BatchLoader loader(dataset_, sampler, lo, step_);
 
   for (auto& hook : hooks_) hook->before_train(*this, last);
@@ -183,7 +287,7 @@ std::string Trainer::run(int64_t until_step) {
     r.data_s = data_s;
     history_.push_back(r);
     for (auto& hook : hooks_) hook->after_step(*this, r);
-    if (const int signal = stop_requested()) {
+    if (const int signal = comm_ ? agreed_stop_ : stop_requested()) {
       stopped_by_ = signal;
       checkpoint();
       spdlog::warn("{} at step {}: checkpoint {} written; --resume continues from it", stop_signal_name(signal), step_,

@@ -15,10 +15,11 @@ bool is_headline_term(const std::string& name) {
   return false;
 }
 
-StepLoss training_loss(const model::FlexMapOutput& out, const TrainBatch& batch, const TrainerOptions& options) {
+StepLoss training_loss(const model::FlexMapOutput& out, const TrainBatch& batch, const TrainerOptions& options,
+                       const StepCounts* step_counts) {
   const auto& lo = options.train.loss();
-  const auto objective =
-      compute_loss(out.logits, out.points, batch.targets, batch.contexts, lo, options.data.gt().bev_range());
+  const auto objective = compute_loss(out.logits, out.points, batch.targets, batch.contexts, lo,
+                                      options.data.gt().bev_range(), step_counts);
   StepLoss r;
   r.total = objective.total;
   r.num_gt = objective.num_gt;

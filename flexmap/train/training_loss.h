@@ -32,9 +32,11 @@ struct StepLoss {
   int64_t num_gt = 0;  // GT elements over all views
 };
 
-// out: the model's training-mode output (logits and points fp32); batch: its batch. Throws
-// flexmap::Error when pv_seg is on but the output or the batch lacks it.
-StepLoss training_loss(const model::FlexMapOutput& out, const TrainBatch& batch, const TrainerOptions& options);
+// out: the model's training-mode output (logits and points fp32); batch: its batch (one rank's
+// share of the step when step_counts is given: losses.h). Throws flexmap::Error when pv_seg is on
+// but the output or the batch lacks it.
+StepLoss training_loss(const model::FlexMapOutput& out, const TrainBatch& batch, const TrainerOptions& options,
+                       const StepCounts* step_counts = nullptr);
 
 // num_workers is left at its default: the caller sets it.
 LoaderOptions loader_options(const TrainerOptions& options, const model::FlexMapImpl& model);

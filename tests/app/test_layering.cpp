@@ -16,8 +16,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::vector<std::string> kOrder = {"core",      "geometry", "data",   "model", "eval",
-                                         "inference", "train",    "export", "app"};
+const std::vector<std::string> kOrder = {"core", "distributed", "geometry", "data",   "model",
+                                         "eval", "inference",   "train",    "export", "app"};
 
 std::vector<fs::path> sources(const fs::path& dir) {
   std::vector<fs::path> out;

@@ -17,8 +17,15 @@
 #include <thread>
 
 #include "support/fixtures.h"
+#include "support/processes.h"
 
 namespace fs = std::filesystem;
+using flexmap::testing::latest_step;
+using flexmap::testing::read_text;
+using flexmap::testing::run;
+using flexmap::testing::spawn;
+using flexmap::testing::wait_for;
+using flexmap::testing::wait_for_step;
 
 namespace {
 
@@ -31,65 +38,7 @@ std::string train_args(const std::string& wd, int64_t max_iters) {
          " --set train.checkpoint_interval=1 --set train.log_interval=1 --no-eval --work-dir " + wd;
 }
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// Starts `command` through bash (output to `log`); returns its pid.
-pid_t spawn(const std::string& command, const std::string& log) {
-  const pid_t pid = ::fork();
-  REQUIRE(pid >= 0);
-  if (pid == 0) {
-    const std::string line = "exec " + command + " > '" + log + "' 2>&1";
-    ::execl("/bin/bash", "bash", "-c", line.c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  return pid;
-}
-
 std::string app(const std::string& name) { return std::string(FLEXMAP_APP_DIR) + "/" + name; }
-
-// Waits for `pid` up to `seconds`; returns its exit code, 128 + signal when a signal ended it,
-// or -1 on timeout.
-int wait_for(pid_t pid, double seconds) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (std::chrono::steady_clock::now() < end) {
-    int status = 0;
-    const pid_t r = ::waitpid(pid, &status, WNOHANG);
-    if (r == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return -1;
-}
-
-// Runs a command to its end; returns {exit code, output}.
-std::pair<int, std::string> run(const std::string& command, const std::string& log, double timeout = 300) {
-  const pid_t pid = spawn(command, log);
-  const int code = wait_for(pid, timeout);
-  if (code < 0) ::kill(pid, SIGKILL);
-  return {code, read_text(log)};
-}
-
-// The step `latest` names (-1 when there is none).
-int64_t latest_step(const std::string& wd) {
-  const std::string latest = wd + "/checkpoints/latest";
-  if (!fs::exists(latest)) return -1;
-  const std::string name = read_text(latest);
-  return std::stoll(name.substr(name.find('_') + 1));
-}
-
-// Waits until the run in `wd` has written a checkpoint of at least `step`.
-bool wait_for_step(const std::string& wd, int64_t step, double seconds) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (std::chrono::steady_clock::now() < end) {
-    if (latest_step(wd) >= step) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  return false;
-}
 
 }  // namespace
 

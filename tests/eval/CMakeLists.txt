@@ -1,6 +1,7 @@
 flexmap_test(eval
   test_result_file.cpp
   test_result_file_io.cpp
+  test_frame_codec.cpp
   test_result_file_mutation.cpp
   test_chamfer.cpp
   test_average_precision.cpp

@@ -1,0 +1,64 @@
+#pragma once
+// The collectives of a multi-process run, on libtorch's c10d process groups: Gloo on the CPU,
+// NCCL on CUDA (when the build has it; docs/distributed.md). Ranks meet at a c10d TCPStore
+// (rank 0 hosts it, or the launcher's agent store). Every collective waits at most
+// dist.timeout_s; a failure (a rank died: its sockets closed; a rank hangs: the timeout) is a
+// flexmap::Error that names this rank and the operation, so no rank waits forever.
+//
+// One process (world size 1) has no communicator: callers hold a null pointer and skip every
+// collective, so the one-process path is unchanged.
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "flexmap/distributed/dist_options.h"
+#include "flexmap/distributed/environment.h"
+
+namespace flexmap::dist {
+
+class Communicator {
+ public:
+  // Joins the process group of `env` (world size > 1): connects to the store (waiting
+  // dist.init_timeout_s for every rank), picks the backend for `device` and dist.backend.
+  // Throws flexmap::Error (config) for an unavailable backend, (runtime) when the ranks do not meet.
+  static std::shared_ptr<Communicator> connect(const DistEnv& env, const DistOptions& options,
+                                               const torch::Device& device);
+  ~Communicator();
+  Communicator(const Communicator&) = delete;
+  Communicator& operator=(const Communicator&) = delete;
+
+  int rank() const { return env_.rank; }
+  int world_size() const { return env_.world_size; }
+  const DistEnv& env() const { return env_; }
+  const DistOptions& options() const { return options_; }
+  const std::string& backend() const { return backend_; }  // "gloo" or "nccl"
+  // Where collective tensors live: the CPU for Gloo, the CUDA device for NCCL.
+  const torch::Device& device() const { return comm_device_; }
+
+  // In place: every tensor becomes the sum over ranks (one collective per tensor, in order).
+  // Tensors on another device than device() are copied there and back.
+  void all_reduce_sum(std::vector<torch::Tensor>& tensors, const std::string& what);
+  // In place: every tensor becomes root's.
+  void broadcast(std::vector<torch::Tensor>& tensors, int root, const std::string& what);
+  void barrier(const std::string& what);
+  // Root gets every rank's bytes in rank order (its own included); the others get {}.
+  std::vector<std::string> gather_bytes(const std::string& bytes, int root, const std::string& what);
+
+ private:
+  struct Group;  // the c10d process group and store (communicator.cpp)
+  Communicator(DistEnv env, DistOptions options, std::unique_ptr<Group> group, std::string backend,
+               torch::Device comm_device);
+  // Runs a c10d call and turns its failure into a flexmap::Error naming `what`.
+  template <class F> void guarded(const std::string& what, F&& f);
+
+  DistEnv env_;
+  DistOptions options_;
+  std::unique_ptr<Group> group_;
+  std::string backend_;
+  torch::Device comm_device_;
+};
+
+}  // namespace flexmap::dist
