@@ -151,9 +151,17 @@ int launch_local(const LaunchOptions& options, const std::vector<std::string>& a
 
   const pid_t launcher = ::getpid();
   spdlog::info("--nproc {}: starting {} ranks (store 127.0.0.1:{}, {} threads each)", n, n, port, threads);
+  // SIGINT / SIGTERM are blocked around each fork: a child must never run the forwarding handler
+  // (it would swallow the signal meant for it); it resets them to the default before unblocking.
+  sigset_t stop_signals, previous;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
   for (int r = 0; r < n; ++r) {
+    sigprocmask(SIG_BLOCK, &stop_signals, &previous);
     const pid_t pid = ::fork();
     if (pid < 0) {
+      sigprocmask(SIG_SETMASK, &previous, nullptr);
       forward_signal(SIGKILL);
       throw runtime_error("--nproc", std::string("fork failed: ") + std::strerror(errno));
     }
@@ -165,6 +173,7 @@ int launch_local(const LaunchOptions& options, const std::vector<std::string>& a
       if (::getppid() != launcher) ::_exit(1);  // the launcher died before prctl
       ::signal(SIGINT, SIG_DFL);
       ::signal(SIGTERM, SIG_DFL);
+      sigprocmask(SIG_SETMASK, &previous, nullptr);  // a pending SIGTERM ends the child now
       ::execve(program.c_str(), child_argv.data(), child_envs[static_cast<size_t>(r)].data());
       static const char kFailed[] = "flexmap: --nproc: exec failed\n";
       const ssize_t w = ::write(STDERR_FILENO, kFailed, sizeof(kFailed) - 1);
@@ -173,6 +182,7 @@ int launch_local(const LaunchOptions& options, const std::vector<std::string>& a
     }
     g_children[r] = pid;
     g_num_children = r + 1;
+    sigprocmask(SIG_SETMASK, &previous, nullptr);
   }
 
   // Waits for the ranks; the first failure stops the others.
