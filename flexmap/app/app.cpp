@@ -9,18 +9,13 @@
 
 #include "flexmap/core/atomic_file.h"
 #include "flexmap/core/error.h"
+#include "flexmap/core/first_line.h"
 #include "flexmap/core/logging.h"
 #include "flexmap/core/threading/runtime_env.h"
 
 namespace flexmap {
 
 namespace {
-
-// The first line of a message (libtorch errors carry a backtrace after it).
-std::string first_line(const std::string& text) {
-  const auto nl = text.find('\n');
-  return nl == std::string::npos ? text : text.substr(0, nl);
-}
 
 void set_intra_op_threads(int64_t n) {
   // libtorch's default counts physical cores (1 on a 2-vCPU machine).

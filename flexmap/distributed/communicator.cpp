@@ -27,6 +27,7 @@
 #include <spdlog/spdlog.h>
 
 #include "flexmap/core/error.h"
+#include "flexmap/core/first_line.h"
 
 namespace flexmap::dist {
 namespace {
@@ -34,11 +35,6 @@ namespace {
 using Ms = std::chrono::milliseconds;
 
 Ms to_ms(double seconds) { return Ms(static_cast<int64_t>(seconds * 1000.0)); }
-
-std::string first_line(const std::string& text) {
-  const auto nl = text.find('\n');
-  return nl == std::string::npos ? text : text.substr(0, nl);
-}
 
 std::string error_text(const std::exception& e) {
   if (const auto* c = dynamic_cast<const c10::Error*>(&e)) return first_line(c->what_without_backtrace());
