@@ -9,11 +9,24 @@
 // tensor with no copies. Rank 0 prints the time per step, the bytes each rank sends and receives
 // (a ring all-reduce: 2 (W-1)/W x bytes) and the rate, then what NCCL's ring would take for the
 // same bytes on 8 GPUs at a stated bus bandwidth (--nccl-busbw-gbs, default 230: 8 x A100 NVLink).
+//
+// --overlap (docs/experiments/overlap.md): each rank instead runs the config's real model (random
+// weights, --threads intra-op threads, default cores / ranks) forward and backward on random
+// images, --views x --frames per sequence and --sequences per rank (default: front_back, T = 1,
+// 3 sequences = the smoke step's 6 frames per rank), and times, per step and in rotating order,
+// backward alone (no collective: the floor), then for each size of --bucket-mb (a list, default
+// 25,1) backward then the bucketed all-reduce (the trainer's default) and the all-reduce
+// overlapped with backward (dist.overlap).
+// Each way is timed from a barrier after the forward to a barrier after the summed gradients (the
+// slower rank's time; the forward, the same in the three, is printed apart), median over the steps.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <numeric>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <torch/torch.h>
@@ -93,6 +106,100 @@ int run_rank(const std::string& shapes_file, int steps, double bucket_mb) {
   return 0;
 }
 
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+struct OverlapArgs {
+  std::string config;
+  std::vector<std::string> overrides;
+  int steps = 10, threads = 1;
+  int64_t views = 2, frames = 1, sequences = 3;
+  std::vector<double> bucket_mb = {25};
+};
+
+// One rank of the overlap study: forward + backward of the real model; per step, backward alone,
+// then for each bucket size backward then all-reduce, and overlapped, in rotating order.
+int run_overlap_rank(const OverlapArgs& a) {
+  torch::set_num_threads(a.threads);
+  const auto options = load_experiment_config(a.config, a.overrides).options;
+  torch::manual_seed(0);  // the same weights on every rank
+  model::FlexMap net(options.model());
+  net->train();
+  const auto env = dist::read_dist_env();
+  auto comm = dist::Communicator::connect(env, dist::DistOptions(), torch::Device(torch::kCPU));
+  const auto params = net->trainable_parameters();
+  struct Way {
+    std::string name;
+    std::unique_ptr<dist::GradientBuckets> buckets;  // null: backward alone
+    std::vector<double> forward, total, reduce;      // per step
+    int64_t early = 0;                               // buckets started during backward, summed
+  };
+  std::vector<Way> ways;
+  ways.push_back({"backward alone (no collective)", nullptr, {}, {}, {}});
+  for (const double mb : a.bucket_mb) {
+    for (const bool overlap : {false, true}) {
+      auto buckets = std::make_unique<dist::GradientBuckets>(params, mb, overlap);
+      char name[96];
+      std::snprintf(name, sizeof(name), "%s, %lld x <= %g MB", overlap ? "overlapped" : "then all-reduce",
+                    static_cast<long long>(buckets->num_buckets()), mb);
+      ways.push_back({name, std::move(buckets), {}, {}, {}});
+    }
+  }
+  const auto size = options.data().image_size();
+  const auto ids = model::time_major_ids(a.views, a.frames);
+  torch::manual_seed(1 + env.rank);
+  const auto images = torch::rand({a.sequences, a.views * a.frames, 3, size[0], size[1]});
+  const size_t n = ways.size();
+  for (int s = 0; s <= a.steps; ++s) {  // s = 0 warms up
+    for (size_t k = 0; k < n; ++k) {
+      Way& way = ways[(static_cast<size_t>(s) + k) % n];
+      for (auto& p : params) p.mutable_grad() = torch::Tensor();
+      comm->barrier("step start");
+      const auto f = Clock::now();
+      const auto out = net->forward(images, ids.stream_ids, ids.time_ids);
+      auto loss = out.logits.pow(2).mean() + out.points.mean();
+      if (out.pv_seg.defined()) loss = loss + out.pv_seg.pow(2).mean();
+      const double forward_s = since(f);
+      comm->barrier("backward start");  // the same start on both ranks, whatever the forward took
+      const auto t = Clock::now();
+      if (way.buckets) way.buckets->arm(*comm);
+      loss.backward();
+      const auto r = Clock::now();
+      if (way.buckets) way.buckets->all_reduce(*comm);
+      const double reduce_s = since(r);
+      comm->barrier("step end");  // the slower rank's time in every way, the floor included
+      if (s == 0) continue;
+      way.forward.push_back(forward_s);
+      way.total.push_back(since(t));
+      way.reduce.push_back(reduce_s);
+      if (way.buckets) way.early += way.buckets->started_during_backward();
+    }
+  }
+  if (env.rank == 0) {
+    std::printf(
+        "%d ranks x %d threads, %lld sequences x %lld views x %lld frames of %lldx%lld per rank, "
+        "%zu trainable tensors (%.1f MB of gradients), %d steps; medians over the steps\n",
+        env.world_size, a.threads, static_cast<long long>(a.sequences), static_cast<long long>(a.views),
+        static_cast<long long>(a.frames), static_cast<long long>(size[0]), static_cast<long long>(size[1]),
+        params.size(), static_cast<double>(ways.back().buckets->bytes()) / 1e6, a.steps);
+    const double floor = median(ways[0].total);
+    std::printf("  %-36s %12s %12s %14s %12s %10s\n", "way", "backward +", "beyond the", "after backward", "started in",
+                "forward");
+    std::printf("  %-36s %12s %12s %14s %12s %10s\n", "", "all-reduce s", "floor s", "s", "backward", "s");
+    for (const auto& w : ways) {
+      std::printf("  %-36s %12.4f %12.4f %14.4f %12.1f %10.4f\n", w.name.c_str(), median(w.total),
+                  median(w.total) - floor, median(w.reduce), static_cast<double>(w.early) / a.steps, median(w.forward));
+    }
+    std::printf("{\"ranks\": %d, \"threads\": %d, \"frames_per_rank\": %lld, \"floor_s\": %.4f", env.world_size,
+                a.threads, static_cast<long long>(a.sequences * a.views * a.frames), floor);
+    for (size_t i = 1; i < n; ++i) std::printf(", \"%s\": %.4f", ways[i].name.c_str(), median(ways[i].total));
+    std::printf("}\n");
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -107,6 +214,25 @@ int main(int argc, char** argv) {
   std::vector<std::string> overrides = {"model.geometry.random_weights=true"};
   for (int i = 1; i + 1 < argc; ++i) {
     if (std::string(argv[i]) == "--set") overrides.push_back(argv[i + 1]);
+  }
+  if (bench::has_flag(argc, argv, "overlap")) {
+    OverlapArgs a;
+    a.config = config;
+    a.overrides = overrides;
+    a.steps = steps;
+    a.bucket_mb.clear();
+    std::stringstream list(arg(argc, argv, "bucket-mb", "25,1"));
+    for (std::string item; std::getline(list, item, ',');) a.bucket_mb.push_back(std::stod(item));
+    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    a.threads = std::stoi(arg(argc, argv, "threads", std::to_string(std::max(1, cores / ranks))));
+    a.views = std::stoll(arg(argc, argv, "views", "2"));
+    a.frames = std::stoll(arg(argc, argv, "frames", "1"));
+    a.sequences = std::stoll(arg(argc, argv, "sequences", "3"));
+    if (dist::read_dist_env().distributed()) return run_overlap_rank(a);
+    dist::LaunchOptions lo;
+    lo.nproc = ranks;
+    std::vector<std::string> child(argv, argv + argc);
+    return dist::launch_local(lo, child);
   }
   const auto options = load_experiment_config(config, overrides).options;
   int64_t numel = 0;

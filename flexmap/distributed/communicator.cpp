@@ -232,6 +232,35 @@ void Communicator::all_reduce_sum(std::vector<torch::Tensor>& tensors, const std
   staged.copy_back(tensors);
 }
 
+struct Communicator::Pending::Work {
+  c10::intrusive_ptr<c10d::Work> work;
+};
+
+Communicator::Pending Communicator::start_all_reduce_sum(const torch::Tensor& tensor, std::string what) {
+  if (tensor.device() != comm_device_ || !tensor.is_contiguous()) {
+    throw runtime_error(env_.describe(), what + ": an asynchronous all-reduce needs a contiguous tensor on " +
+                                             comm_device_.str() + " (got " + tensor.device().str() + ")");
+  }
+  Pending p;
+  p.comm_ = this;
+  p.what_ = std::move(what);
+  p.work_ = std::make_shared<Pending::Work>();
+  guarded(p.what_, [&](auto& pg) {
+    std::vector<at::Tensor> one = {tensor};
+    c10d::AllreduceOptions o;
+    o.reduceOp = c10d::ReduceOp::SUM;
+    p.work_->work = pg.allreduce(one, o);
+  });
+  return p;
+}
+
+void Communicator::Pending::wait() {
+  if (!work_ || !work_->work) return;
+  auto work = std::move(work_->work);
+  work_.reset();
+  comm_->guarded(what_, [&](auto&) { work->wait(); });
+}
+
 void Communicator::broadcast(std::vector<torch::Tensor>& tensors, int root, const std::string& what) {
   Staged staged(tensors, comm_device_);
   guarded(what, [&](auto& pg) {

@@ -41,6 +41,24 @@ class Communicator {
   // In place: every tensor becomes the sum over ranks (one collective per tensor, in order).
   // Tensors on another device than device() are copied there and back.
   void all_reduce_sum(std::vector<torch::Tensor>& tensors, const std::string& what);
+  // A collective under way (start_all_reduce_sum). wait() ends it, or throws as all_reduce_sum
+  // does; a handle dropped without wait() lets the collective finish on its own.
+  class Pending {
+   public:
+    Pending() = default;
+    void wait();
+
+   private:
+    friend class Communicator;
+    struct Work;  // the c10d work (communicator.cpp)
+    std::shared_ptr<Work> work_;
+    Communicator* comm_ = nullptr;
+    std::string what_;
+  };
+  // Starts summing `tensor` over ranks in place and returns at once (the backend's threads do the
+  // work): `tensor` must be contiguous on device() and left untouched until the handle's wait().
+  // Every rank starts its collectives in the same order.
+  Pending start_all_reduce_sum(const torch::Tensor& tensor, std::string what);
   // In place: every tensor becomes root's.
   void broadcast(std::vector<torch::Tensor>& tensors, int root, const std::string& what);
   void barrier(const std::string& what);

@@ -23,10 +23,14 @@ struct DistOptions {
   TORCH_ARG(double, init_timeout_s) = 300;
   // Gradients are all-reduced in buckets of about this size (PyTorch DDP's default: 25 MB).
   TORCH_ARG(double, bucket_mb) = 25;
+  // Start each bucket's all-reduce during backward, as soon as its gradients are there (PyTorch
+  // DDP's way); false: after backward. The sums are the same bit for bit; overlap hid 29 % of the
+  // paper model's all-reduce on 2 CPU processes (docs/experiments/overlap.md).
+  TORCH_ARG(bool, overlap) = true;
 
  public:
   template <class V> void visit(V& v) {
-    FLEXMAP_FIELDS(v, backend, timeout_s, init_timeout_s, bucket_mb)
+    FLEXMAP_FIELDS(v, backend, timeout_s, init_timeout_s, bucket_mb, overlap)
     check_choice(v, "backend", backend(), {"auto", "gloo", "nccl"});
     v.check(timeout_s() > 0, "timeout_s", "must be > 0");
     v.check(init_timeout_s() > 0, "init_timeout_s", "must be > 0");

@@ -63,10 +63,11 @@ Trainer::Trainer(const TrainerOptions& options, std::string work_dir, std::strin
                options_.train.optimizer().lr(), options_.train.frames_per_batch(),
                options_.train.optimizer().reference_batch());
   if (comm_) {
-    buckets_ = std::make_unique<dist::GradientBuckets>(trainable_, comm_->options().bucket_mb());
-    spdlog::info("distributed: {} ranks, gradients all-reduced in {} buckets ({:.1f} MB per step, {})",
+    const auto& d = comm_->options();
+    buckets_ = std::make_unique<dist::GradientBuckets>(trainable_, d.bucket_mb(), d.overlap());
+    spdlog::info("distributed: {} ranks, gradients all-reduced in {} buckets ({:.1f} MB per step, {}{})",
                  comm_->world_size(), buckets_->num_buckets(), static_cast<double>(buckets_->bytes()) / 1e6,
-                 comm_->backend());
+                 comm_->backend(), d.overlap() ? ", overlapped with backward" : "");
   }
   if (is_main_process()) register_hook(std::make_shared<LoggingHook>());
   register_hook(std::make_shared<CheckpointHook>());
@@ -176,6 +177,7 @@ StepRecord Trainer::run_step(const TrainBatch& batch) {
   if (comm_) agree_on_step(r, share, finite_out && std::isfinite(r.loss));
   if (std::isfinite(r.loss)) {
     auto clock = Clock::now();
+    if (comm_) buckets_->arm(*comm_);  // dist.overlap: buckets start during backward
     (comm_ ? total * share : total).backward();
     r.phases.backward = since(clock);
     if (comm_) {

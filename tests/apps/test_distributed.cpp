@@ -1,7 +1,7 @@
 // Multi-process training and evaluation as users run them (docs/distributed.md), on CPU Gloo over
-// loopback: 2 ranks end where one process ends, resume across world sizes, 2-rank evaluation
-// equals 1-rank, a killed or hung rank ends the run with the collective's error, SIGTERM stops
-// every rank at the same step, and torchrun launches flexmap_train (when python3 has torch).
+// loopback: 2 ranks end where one process ends (the all-reduce overlapped with backward or after it), resume across
+// world sizes, 2-rank evaluation equals 1-rank, a killed or hung rank ends the run with the collective's error, SIGTERM
+// stops every rank at the same step, and torchrun launches flexmap_train (when python3 has torch).
 #include <catch2/catch.hpp>
 
 #include <signal.h>
@@ -121,7 +121,8 @@ TEST_CASE("2 ranks x 2 sequences for 5 steps end with the parameters of 1 proces
   const auto r = run(app("flexmap_train") + " --nproc 2 " + train_args(two, 5, kSmooth), two + ".log");
   INFO(r.second);
   REQUIRE(r.first == 0);
-  CHECK_THAT(r.second, Catch::Contains("distributed: 2 ranks, gradients all-reduced in"));
+  CHECK_THAT(r.second, Catch::Contains("distributed: 2 ranks, gradients all-reduced in 1 buckets (4.8 MB per step, "
+                                       "gloo, overlapped with backward)"));
   const auto d = compare_models(model_of(one, 5), model_of(two, 5), 1e-6);
   INFO("largest parameter difference " << d.largest);
   CHECK(d.largest <= 1e-6);
@@ -131,7 +132,20 @@ TEST_CASE("2 ranks x 2 sequences for 5 steps end with the parameters of 1 proces
   REQUIRE(b.size() == 5);
   for (size_t i = 0; i < a.size(); ++i) CHECK(b[i] == Approx(a[i]).epsilon(1e-6));
   CHECK(fs::exists(two + "/log.txt"));
+
+  // The all-reduce after backward (dist.overlap false) in 5 buckets sums the same gradients as the
+  // default, overlapped with backward: the same parameters, bit for bit.
+  const std::string after = flexmap::testing::temp_dir("dist_two_after_backward");
+  const auto o = run(app("flexmap_train") + " --nproc 2 " + train_args(after, 5, kSmooth) +
+                         " --set dist.overlap=false --set dist.bucket_mb=1",
+                     after + ".log");
+  INFO(o.second);
+  REQUIRE(o.first == 0);
+  CHECK_THAT(o.second, Catch::Contains("in 5 buckets (4.8 MB per step, gloo)"));
+  const auto e = compare_models(model_of(two, 5), model_of(after, 5), 0);
+  CHECK(e.largest == 0);
   fs::remove_all(two);
+  fs::remove_all(after);
 }
 
 TEST_CASE("with the shipped recipe the 2-rank run stays within Adam's amplification of rounding",

@@ -38,3 +38,76 @@ TEST_CASE("gradient buckets sum every gradient over the ranks", "[distributed][b
     CHECK_FALSE(params[4].grad().defined());  // as in one process: AdamW skips it
   });
 }
+
+namespace {
+
+// A chain of 6 linear layers and a side head (any initial weights: each rank compares its own
+// net's two ways); rank 1 alone uses the side head, so its parameters
+// have a gradient on one rank only. Parameters in registration order: chain, then side head.
+struct Net {
+  std::vector<torch::nn::Linear> chain;
+  torch::nn::Linear side{nullptr};
+  std::vector<torch::Tensor> parameters;
+  Net() {
+    for (int l = 0; l < 6; ++l) chain.emplace_back(torch::nn::Linear(64, 64));
+    side = torch::nn::Linear(64, 1);
+    for (auto& l : chain) {
+      for (auto& p : l->parameters()) parameters.push_back(p);
+    }
+    for (auto& p : side->parameters()) parameters.push_back(p);
+  }
+  torch::Tensor loss(int rank) {
+    // No generator: the ranks are threads of one process and would share its state.
+    auto x = torch::sin(torch::arange(8 * 64, torch::kFloat32).reshape({8, 64}) * (0.1 * (rank + 1)));
+    for (auto& l : chain) x = torch::tanh(l->forward(x));
+    auto loss = x.pow(2).mean();
+    if (rank == 1) loss = loss + side->forward(x).mean();
+    return loss;
+  }
+};
+
+std::vector<torch::Tensor> grads(const std::vector<torch::Tensor>& params) {
+  std::vector<torch::Tensor> g;
+  for (const auto& p : params) g.push_back(p.grad().defined() ? p.grad().clone() : torch::Tensor());
+  return g;
+}
+
+}  // namespace
+
+TEST_CASE("overlapped buckets start during backward and sum exactly as after it", "[distributed][buckets]") {
+  flexmap::testing::run_ranks(2, [](int rank, dist::Communicator& comm) {
+    Net net;
+    // 64 x 64 floats = 16 KiB per weight: 0.01 MB buckets hold one layer each, in reverse (the
+    // side head shares the last layer's).
+    dist::GradientBuckets after(net.parameters, 0.01);
+    dist::GradientBuckets overlapped(net.parameters, 0.01, /*overlap=*/true);
+    CHECK(after.num_buckets() == 6);
+    CHECK(overlapped.num_buckets() == 6);
+
+    net.loss(rank).backward();
+    after.all_reduce(comm);
+    const auto expected = grads(net.parameters);
+    for (auto& p : net.parameters) p.mutable_grad() = torch::Tensor();
+
+    for (int step = 0; step < 2; ++step) {  // twice: the hooks re-arm
+      overlapped.arm(comm);
+      net.loss(rank).backward();
+      overlapped.all_reduce(comm);
+      // Rank 0 has no gradient for the side head (the first bucket) and starts nothing early;
+      // rank 1 starts buckets while backward runs.
+      CHECK(overlapped.started_during_backward() == (rank == 1 ? 6 : 0));
+      const auto got = grads(net.parameters);
+      for (size_t i = 0; i < got.size(); ++i) {
+        REQUIRE(got[i].defined() == expected[i].defined());
+        CHECK(torch::equal(got[i], expected[i]));  // bit for bit
+      }
+      for (auto& p : net.parameters) p.mutable_grad() = torch::Tensor();
+    }
+    // The side head's gradients: rank 1's alone (zeros from rank 0), on both ranks.
+    CHECK(expected[expected.size() - 1].defined());
+
+    // A backward without arm() leaves the hooks idle, and all_reduce() says what was missed.
+    net.loss(rank).backward();
+    CHECK_THROWS_WITH(overlapped.all_reduce(comm), Catch::Contains("without arm() before backward"));
+  });
+}
