@@ -110,9 +110,7 @@ void GradientBuckets::all_reduce(Communicator& comm) {
   // in one process, where AdamW then skips it), one with a gradient somewhere gets the sum.
   std::vector<torch::Tensor> defined = {torch::zeros({static_cast<int64_t>(parameters_.size())}, torch::kFloat32)};
   auto flags = defined[0].accessor<float, 1>();
-  for (size_t i = 0; i < parameters_.size(); ++i) {
-    flags[static_cast<int64_t>(i)] = parameters_[i].grad().defined() || got_[i];
-  }
+  for (size_t i = 0; i < parameters_.size(); ++i) flags[static_cast<int64_t>(i)] = parameters_[i].grad().defined();
   // Each bucket's gradients into its buffer (overlap: the ones backward has not delivered).
   auto fill = [&](size_t b) {
     for (const size_t i : buckets_[b].members) {

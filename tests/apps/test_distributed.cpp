@@ -91,6 +91,18 @@ std::string rank_env(int rank, int port) {
          " TORCHELASTIC_USE_AGENT_STORE=True ";
 }
 
+// `--resume` of the interrupted run in `wd` (its schedule 1000 steps long) for one step past
+// `last`, launched as `launch` says ("" for one process) with `frames` sequences per process: it
+// succeeds and writes that step's checkpoint.
+void check_resumes_one_step(const std::string& wd, int64_t last, const std::string& launch, int frames) {
+  const auto r =
+      run(app("flexmap_train") + " " + launch + train_args(wd, last + 1, "--set train.max_iters=1000 --resume", frames),
+          wd + ".r.log");
+  INFO(r.second);
+  CHECK(r.first == 0);
+  CHECK(latest_step(wd) == last + 1);
+}
+
 }  // namespace
 
 // Every parameter of two state dicts with the same keys: the largest |a - b| and how many differ
@@ -240,12 +252,7 @@ TEST_CASE("a killed or hung rank ends the run with the collective's error and th
     // The last complete checkpoint resumes in one process.
     const int64_t last = latest_step(run_dir);
     REQUIRE(last >= 2);
-    const auto resumed =
-        run(app("flexmap_train") + " " + train_args(run_dir, last + 1, "--set train.max_iters=1000 --resume", 4),
-            run_dir + ".r.log");
-    INFO(resumed.second);
-    CHECK(resumed.first == 0);
-    CHECK(latest_step(run_dir) == last + 1);
+    check_resumes_one_step(run_dir, last, "", 4);
   }
   fs::remove_all(wd);
 }
@@ -264,12 +271,7 @@ TEST_CASE("SIGTERM to the launcher stops every rank at the same step with a chec
   const int64_t stopped = latest_step(wd);
   CHECK(!fs::exists(wd + "/checkpoints/iter_" + std::to_string(stopped) + ".tmp"));
   // Resumable on 2 ranks.
-  const auto r =
-      run(app("flexmap_train") + " --nproc 2 " + train_args(wd, stopped + 1, "--set train.max_iters=1000 --resume"),
-          wd + ".r.log");
-  INFO(r.second);
-  CHECK(r.first == 0);
-  CHECK(latest_step(wd) == stopped + 1);
+  check_resumes_one_step(wd, stopped, "--nproc 2 ", 2);
   fs::remove_all(wd);
 }
 
