@@ -6,7 +6,8 @@
 # DIR then holds:
 #   *.deb         the listed packages (older .deb files there are removed first)
 #   stubs.txt     "<soname> <symbol> [noop]" lines: the functions libopencv_imgcodecs takes from GDAL,
-#                 GDCM and OpenEXR, which are not downloaded; gpu_check.sh builds stand-ins from it
+#                 GDCM and OpenEXR, which are not downloaded; the GPU check builds stand-ins from it
+#                 (scripts/gpu_check/make_stubs.py)
 #   MANIFEST.txt  package, version and size of every .deb, and the total
 # Then it checks the set: every NEEDED library of the unpacked libraries is in the set, is a stub or
 # is one of the host's base libraries (HOST_LIBS), and it prints which versions of those the set needs.
@@ -34,7 +35,8 @@ STUBBED=(libgdal32 libgdcm3.0 libopenexr-3-1-30)
 # decoder has an Imf::Chromaticities member): they are marked "noop" and simply return. Found by
 # running imwrite / imread / imencode of PNG and JPEG against logging stand-ins (docs/gpu_check.md).
 NOOP_STUBS=(GDALAllRegister _ZN7Imf_3_114ChromaticitiesC1ERKN9Imath_3_14Vec2IfEES5_S5_S5_)
-# Libraries every GPU host has (glibc, GCC's runtime, zlib); gpu_check.sh checks their versions there.
+# Libraries every GPU host has (glibc, GCC's runtime, zlib); scripts/gpu_check/prefix.sh checks their
+# versions there (the same list).
 HOST_LIBS=(ld-linux-x86-64.so.2 libc.so.6 libm.so.6 libpthread.so.0 libdl.so.2 librt.so.1 libresolv.so.2
   libstdc++.so.6 libgcc_s.so.1 libz.so.1)
 
@@ -92,7 +94,7 @@ nm -D --undefined-only "$imgcodecs" | awk '$1 == "U" {print $2}' | sort -u >"$tm
 stub_sonames=()
 {
   echo "# Written by scripts/fetch_gpu_debs.sh: functions $(basename "$imgcodecs") takes from libraries"
-  echo "# that are not downloaded (${STUBBED[*]}); gpu_check.sh builds stand-ins from this list."
+  echo "# that are not downloaded (${STUBBED[*]}); scripts/gpu_check/make_stubs.py writes stand-ins from this list."
   for soname in $(needed "$imgcodecs"); do
     lib=$(find "$tmp/stubbed/root" -name "$soname" -print -quit)
     [ -n "$lib" ] || continue
@@ -134,7 +136,7 @@ if [ "$missing" -ne 0 ]; then
   exit 1
 fi
 
-# ---- what the set needs from the host's libraries (gpu_check.sh checks this on the host) --------
+# ---- what the set needs from the host's libraries (gpu_check/prefix.sh checks this on the host) -
 echo "fetch_gpu_debs: newest symbol versions the packages need from the host's libraries:"
 find "${lib_dirs[@]}" -name '*.so*' -type f | while IFS= read -r elf; do
   readelf -V -W "$elf" 2>/dev/null | awk '
@@ -161,4 +163,10 @@ total=0
     "$(awk -v b="$total" 'BEGIN {printf "%.1f", b / 1048576}')" "${stub_sonames[*]}"
 } >"$dir/MANIFEST.txt"
 tail -n 1 "$dir/MANIFEST.txt" | sed 's/^# /fetch_gpu_debs: /'
+# What goes to the GPU host: the work tree (tracked and untracked files git does not ignore) and DIR.
+tree=$(git ls-files -z -co --exclude-standard 2>/dev/null | du -cb --files0-from=- 2>/dev/null | tail -n 1 | cut -f1) || tree=""
+if [ -n "$tree" ]; then
+  echo "fetch_gpu_debs: with the work tree ($(awk -v b="$tree" 'BEGIN {printf "%.1f", b / 1048576}') MiB) that is" \
+    "$(awk -v b="$((tree + $(du -sb "$dir" | cut -f1)))" 'BEGIN {printf "%.1f", b / 1048576}') MiB to copy to the GPU host"
+fi
 echo "fetch_gpu_debs: wrote $dir (MANIFEST.txt, stubs.txt)"

@@ -1,29 +1,38 @@
 #!/usr/bin/env bash
 # The GPU check (docs/gpu_check.md). On a GPU host that has only PyTorch's Python wheel (libtorch 2.x
 # with CUDA), the CUDA toolkit, CMake, ninja and a C++ compiler, and no internet: unpacks the Debian
-# packages that scripts/fetch_gpu_debs.sh downloaded (third_party/gpu_debs) into a prefix with
-# dpkg-deb -x, builds FlexMap C++ against the wheel's libtorch and that prefix, runs the [device]
-# tests on CUDA and three benchmarks (VGGT-1B forward, FlexMap inference at 1 and 6 views, a
-# paper-preset training step at S = 24), and prints one JSON object on stdout (progress goes to
-# stderr), also written to --out, or to $OUT/gpu_check.json when $OUT is set.
-# Every step has a time limit inside a total budget (--budget, 540 s); a failed step is recorded
-# (status, exit code, the end of its log) and the later steps still run where they can. The exit
-# status is 1 when any step failed or was incomplete, 2 for a usage error.
+# packages that scripts/fetch_gpu_debs.sh downloaded (third_party/gpu_debs) into a prefix, builds
+# FlexMap C++ against the wheel's libtorch and that prefix, runs the [device] tests on CUDA
+# (ctest -L device) and the GPU benchmarks (the table scripts/gpu_check/benchmarks.tsv), and prints
+# one JSON object on stdout (progress goes to stderr), also written to --out, or to
+# $OUT/gpu_check.json when $OUT is set. Its helpers and data files are in scripts/gpu_check/.
+#
+# Phases (--phase, comma-separated, always run in this order; default all = build,device,bench):
+#   build   unpack and check the prefix, configure (fresh), build the test binaries that have
+#           [device] cases (not the whole project)
+#   device  ctest -L device for those binaries, with FLEXMAP_TEST_DEVICE=cuda
+#   bench   build the benchmarks' targets (ninja: nothing when they are built) and run the table
+# On one warm machine in two calls: --phase build,device --budget 420, then --phase bench.
+# Every step has a time limit inside a total budget (--budget); a failed step is recorded (status,
+# exit code, the end of its log) and the later steps still run where they can. The exit status is 1
+# when any step failed or was incomplete, 2 for a usage error.
 #
 #   scripts/gpu_check.sh [options]
+#     --phase LIST        build, device, bench or all, comma-separated (default all)
 #     --debs DIR          the .deb folder (default third_party/gpu_debs)
 #     --prefix DIR        where the .debs are unpacked (default build-gpu/prefix; emptied first)
 #     --build-dir DIR     the build folder (default build-gpu)
 #     --out FILE          the JSON result (default $OUT/gpu_check.json when $OUT is set,
 #                         else <build-dir>/gpu_check.json); the logs go next to it (gpu_check_logs/)
 #     --jobs N            parallel compile jobs (default 16)
-#     --budget S          seconds for the whole check (default 540: the device allows 600 per command)
+#     --budget S          seconds for this call (default 540: the device allows 600 per command)
 #     --torch-prefix DIR  libtorch's CMake prefix instead of the wheel's torch.utils.cmake_prefix_path
 #     --cmake-arg ARG     one more configure argument (repeatable)
+#     --no-build          build nothing: no build phase, and the bench phase does not build its
+#                         targets; the prefix and build folder are used as they are
 #     --unpack-only       unpack and check the prefix, print the environment for it, stop
 #     --configure-only    stop after the configure step (needs no GPU: checks the prefix anywhere)
-#     --no-build          reuse the build folder as it is (no configure, no build): a second run
-#     --dry-run           print the commands of the configure, build, tests and benchmarks, run none
+#     --dry-run           print the commands of the selected phases, run none
 #     -h, --help          this text
 set -euo pipefail
 # Empty arrays under set -u ("${a[@]}") need bash >= 4.4.
@@ -33,9 +42,17 @@ if ((BASH_VERSINFO[0] < 4 || (BASH_VERSINFO[0] == 4 && BASH_VERSINFO[1] < 4))); 
 fi
 cd "$(dirname "$0")/.."
 root=$PWD
+G=scripts/gpu_check
+# shellcheck source=scripts/gpu_check/prefix.sh
+source "$G/prefix.sh"  # lib_dirs, ARCH_LIB
 
 usage() { awk 'NR > 1 && /^#/ {sub(/^# ?/, ""); print; next} NR > 1 {exit}' "$0"; }  # the header
+usage_error() {
+  echo "gpu_check: $* (scripts/gpu_check.sh --help)" >&2
+  exit 2
+}
 
+phase_arg=all
 debs=third_party/gpu_debs
 prefix=build-gpu/prefix
 build_dir=build-gpu
@@ -44,11 +61,12 @@ jobs=16
 budget=540
 torch_prefix=""
 extra_cmake=()
-mode=full  # full | unpack | configure
+stop_after=""  # prefix | configure
 dry_run=0
 no_build=0
 while [ $# -gt 0 ]; do
   case "$1" in
+    --phase) phase_arg=$2; shift 2 ;;
     --debs) debs=$2; shift 2 ;;
     --prefix) prefix=$2; shift 2 ;;
     --build-dir) build_dir=$2; shift 2 ;;
@@ -57,14 +75,38 @@ while [ $# -gt 0 ]; do
     --budget) budget=$2; shift 2 ;;
     --torch-prefix) torch_prefix=$2; shift 2 ;;
     --cmake-arg) extra_cmake+=("$2"); shift 2 ;;
-    --unpack-only) mode=unpack; shift ;;
-    --configure-only) mode=configure; shift ;;
+    --unpack-only) stop_after=prefix; shift ;;
+    --configure-only) stop_after=configure; shift ;;
     --dry-run) dry_run=1; shift ;;
     --no-build) no_build=1; shift ;;
     -h | --help) usage; exit 0 ;;
-    *) echo "gpu_check: unknown argument '$1'" >&2; usage >&2; exit 2 ;;
+    *) usage_error "unknown argument '$1'" ;;
   esac
 done
+want_build=0 want_device=0 want_bench=0
+IFS=, read -ra phase_words <<<"$phase_arg"
+for p in "${phase_words[@]}"; do
+  case "$p" in
+    all) want_build=1 want_device=1 want_bench=1 ;;
+    build) want_build=1 ;;
+    device) want_device=1 ;;
+    bench) want_bench=1 ;;
+    *) usage_error "unknown phase '$p' (build, device, bench, all)" ;;
+  esac
+done
+if [ -n "$stop_after" ]; then want_build=1 want_device=0 want_bench=0; fi
+if [ "$no_build" -eq 1 ]; then
+  if [ -n "$stop_after" ] || { [ "$want_build" -eq 1 ] && [ "$want_device$want_bench" = 00 ]; }; then
+    usage_error "--no-build leaves nothing of the build phase to do"
+  fi
+  want_build=0
+fi
+phases=()
+if [ "$want_build" -eq 1 ]; then phases+=(build); fi
+if [ "$want_device" -eq 1 ]; then phases+=(device); fi
+if [ "$want_bench" -eq 1 ]; then phases+=(bench); fi
+case "$jobs$budget" in *[!0-9]*) usage_error "--jobs and --budget take whole numbers" ;; esac
+
 mkdir -p "$build_dir"
 prefix=$(realpath -m "$prefix")
 build_dir=$(realpath "$build_dir")
@@ -72,52 +114,62 @@ if [ -z "$out" ]; then
   if [ -n "${OUT:-}" ]; then out=$OUT/gpu_check.json; else out=$build_dir/gpu_check.json; fi
 fi
 mkdir -p "$(dirname "$out")"
-logs=$(dirname "$(realpath -m "$out")")/gpu_check_logs
-mkdir -p "$logs"
+out=$(realpath -m "$out")
+logs=$(dirname "$out")/gpu_check_logs
+records=$logs/records  # one file per step, read by write_result.py
+rm -rf "$records"
+mkdir -p "$records" "$logs/cases"
 deadline=$((SECONDS + budget))
-
-# The libraries every GPU host has (as in fetch_gpu_debs.sh); check_host_versions checks them.
-HOST_LIBS=(ld-linux-x86-64.so.2 libc.so.6 libm.so.6 libpthread.so.0 libdl.so.2 librt.so.1 libresolv.so.2
-  libstdc++.so.6 libgcc_s.so.1 libz.so.1)
-ARCH_LIB=usr/lib/x86_64-linux-gnu  # where Debian's amd64 packages put their libraries
 
 say() { echo "gpu_check: $*" >&2; }
 
-# ---- JSON helpers (bash only: this also runs where there is no Python) ---------------------------
-json_str() {  # a JSON string of $1
+# ---- step records (write_result.py reads them; its header describes the format) ----------------
+rec_n=0 rec_file=""
+esc() {
   local s=$1
   s=${s//\\/\\\\}
-  s=${s//\"/\\\"}
   s=${s//$'\t'/\\t}
-  s=${s//$'\r'/}
   s=${s//$'\n'/\\n}
-  printf '"%s"' "$s"
+  printf '%s' "$s"
 }
-json_list() {  # a JSON list of strings from the arguments
-  local first=1 item
-  printf '['
-  for item in "$@"; do
-    if [ "$first" -eq 0 ]; then printf ', '; fi
-    json_str "$item"
-    first=0
-  done
-  printf ']'
+rec() { printf '%s\t%s\n' "$1" "$(esc "$2")" >>"$rec_file"; }  # rec KEY VALUE
+rec_list() {                                                   # rec_list KEY VALUES...
+  local key=$1 v
+  shift
+  printf '%s[]\n' "$key" >>"$rec_file"
+  for v in "$@"; do printf '%s[]\t%s\n' "$key" "$(esc "$v")" >>"$rec_file"; done
 }
-log_tail() {  # the last lines of a log, printable ASCII only (a safe JSON string)
-  if [ -f "$1" ]; then tail -n "${2:-25}" "$1" | LC_ALL=C tr -cd '\11\12\40-\176'; fi
+rec_begin() {  # rec_begin NAME GROUP [KIND]: starts the next record
+  rec_n=$((rec_n + 1))
+  rec_file=$records/$(printf '%02d' "$rec_n")-$1.tsv
+  : >"$rec_file"
+  rec name "$1"
+  rec group "$2"
+  if [ -n "${3:-}" ]; then rec kind "$3"; fi
+}
+rec_step() {  # rec_step NAME GROUP KIND [STATUS]: the step that run_step ran (STATUS overrides its status)
+  rec_begin "$1" "$2" "$3"
+  rec status "${4:-$step_status}"
+  rec exit_code "$step_rc"
+  rec seconds "$step_seconds"
+  rec limit_s "$step_limit"
+  rec log "$step_log"
 }
 
 # ---- steps ----------------------------------------------------------------------------------------
+cut_limit() {  # cut_limit LIMIT_S: the limit cut to what is left of the budget (10 s kept for the result)
+  local left=$((deadline - SECONDS - 10))
+  if [ "$1" -gt "$left" ]; then echo "$left"; else echo "$1"; fi
+}
 # run_step NAME LIMIT_S CMD...: runs CMD from the repository root with its output in $logs/NAME.log,
 # under `timeout` (LIMIT_S, cut to what is left of the budget); in a dry run only prints it. Sets
-# step_status (ok | failed | timeout | skipped | dry-run), step_rc, step_seconds, step_log. Never
-# fails the script.
+# step_status (ok | failed | timeout | skipped | dry-run), step_rc, step_seconds, step_limit,
+# step_log. Never fails the script.
 run_step() {
-  local name=$1 limit=$2
+  local name=$1
+  step_limit=$(cut_limit "$2")
   shift 2
-  local left=$((deadline - SECONDS - 10))  # 10 s are kept for the JSON
-  step_log=$logs/$name.log step_rc=0 step_seconds=0 step_limit=$limit
-  if [ "$limit" -gt "$left" ]; then step_limit=$left; fi
+  step_log=$logs/$name.log step_rc=0 step_seconds=0
   say "$name: $(printf '%q ' "$@")"
   if [ "$dry_run" -eq 1 ]; then
     step_status=dry-run
@@ -126,10 +178,11 @@ run_step() {
   if [ "$step_limit" -lt 5 ]; then
     step_status=skipped step_rc=125
     echo "out of time: the budget of $budget s is spent" >"$step_log"
+    say "$name: skipped (the budget of $budget s is spent)"
     return
   fi
   local t0=$SECONDS
-  timeout --kill-after=10 "$step_limit" "$@" >"$step_log" 2>&1 || step_rc=$?
+  timeout --kill-after=10 "$step_limit" "$@" >"$step_log" 2>&1 </dev/null || step_rc=$?
   step_seconds=$((SECONDS - t0))
   if [ "$step_rc" -eq 0 ]; then
     step_status=ok
@@ -140,71 +193,49 @@ run_step() {
   fi
   say "$name: $step_status (exit $step_rc, $step_seconds s)"
 }
-
-declare -A STEP=()  # name -> JSON object of the step
-FAILED=()           # names of failed / incomplete steps
-# finish_step NAME [EXTRA_FIELDS] [STATUS]: records the step that run_step ran (STATUS overrides
-# step_status, e.g. "incomplete"); EXTRA_FIELDS is a JSON fragment `"key": value, ...`.
-finish_step() {
-  local name=$1 extra=${2:-} status=${3:-$step_status}
-  local obj
-  obj="{\"status\": $(json_str "$status"), \"exit_code\": $step_rc, \"seconds\": $step_seconds"
-  obj+=", \"limit_s\": $step_limit, \"log\": $(json_str "$step_log")"
-  case "$status" in
-    ok | dry-run | no-tests | reused) ;;
-    *)
-      FAILED+=("$name")
-      obj+=", \"log_tail\": $(json_str "$(log_tail "$step_log")")"
-      ;;
-  esac
-  if [ -n "$extra" ]; then obj+=", $extra"; fi
-  STEP[$name]="$obj}"
-}
+one_line() { printf '%s' "$1" | tr '\n' ' ' | tr -s ' '; }  # a message written over several lines
 # fail_step NAME MESSAGE: records a step that could not run at all.
 fail_step() {
+  local message
+  message=$(one_line "$2")
   step_rc=-1 step_seconds=0 step_limit=0 step_log=""
-  say "$1: $2"
-  finish_step "$1" "\"error\": $(json_str "$2")" "${3:-failed}"
+  say "$1: $message"
+  rec_step "$1" step plain failed
+  rec error "$message"
+}
+# finish: the result (write_result.py prints it and sets the exit status), then exit.
+finish() {
+  local rc=0
+  python3 "$G/write_result.py" --records "$records" --out "$out" --seconds "$SECONDS" || rc=$?
+  say "result: $out, logs: $logs"
+  exit "$rc"
 }
 
-# ---- the host ----------------------------------------------------------------------------------------
-torch_version="" torch_cuda="" torch_abi="" torch_cmake="" gpu_name="" gpu_arch="" cudnn_dir="" cuda_ok=""
-# The wheel's facts, from its Python package (the host's python3 has torch).
-query_torch() {
-  local line
+# ---- the host ---------------------------------------------------------------------------------------
+if ! command -v python3 >/dev/null 2>&1; then
+  say "python3 not found: the wheel's facts and the JSON result need it"
+  exit 1
+fi
+torch_version="" torch_cuda="" torch_abi="" torch_cmake="" gpu_name="" gpu_arch=""
+cudnn_include="" cudnn_library="" nccl_dir=""
+if [ -z "$torch_prefix" ]; then
+  # The wheel's facts (torch_query.py); its JSON copy goes to the records.
   while IFS= read -r line; do
     case "$line" in
       version=*) torch_version=${line#*=} ;;
       cuda=*) torch_cuda=${line#*=} ;;
       abi=*) torch_abi=${line#*=} ;;
       cmake=*) torch_cmake=${line#*=} ;;
-      cuda_ok=*) cuda_ok=${line#*=} ;;
       gpu=*) gpu_name=${line#*=} ;;
       arch=*) gpu_arch=${line#*=} ;;
-      cudnn=*) cudnn_dir=${line#*=} ;;
+      cudnn_include=*) cudnn_include=${line#*=} ;;
+      cudnn_library=*) cudnn_library=${line#*=} ;;
+      nccl=*) nccl_dir=${line#*=} ;;
     esac
-  done < <(python3 - <<'EOF' 2>"$logs/torch_query.log"
-import torch
-print("version=" + torch.__version__)
-print("cuda=" + str(torch.version.cuda))
-print("abi=" + str(int(torch._C._GLIBCXX_USE_CXX11_ABI)))
-print("cmake=" + torch.utils.cmake_prefix_path)
-ok = torch.cuda.is_available()
-print("cuda_ok=" + str(int(ok)))
-if ok:
-    print("gpu=" + torch.cuda.get_device_name(0))
-    print("arch=%d.%d" % torch.cuda.get_device_capability(0))
-try:  # the wheel's cuDNN (pip package nvidia-cudnn-cu*), for libtorch's CMake config
-    import nvidia.cudnn
-    print("cudnn=" + list(nvidia.cudnn.__path__)[0])
-except Exception:
-    pass
-EOF
-  )
-}
-if [ -z "$torch_prefix" ] && command -v python3 >/dev/null 2>&1; then query_torch || true; fi
-if [ -z "$torch_prefix" ]; then torch_prefix=$torch_cmake; fi
-# Without Python (--torch-prefix), the ABI comes from libtorch's CMake config, which sets the flag.
+  done < <(timeout 120 python3 "$G/torch_query.py" --json "$records/torch.json" 2>"$logs/torch_query.log" || true)
+  torch_prefix=$torch_cmake
+fi
+# Without Python's torch (--torch-prefix), the ABI comes from libtorch's CMake config, which sets the flag.
 if [ -z "$torch_abi" ] && [ -n "$torch_prefix" ]; then
   torch_abi=$(grep -rhoE '_GLIBCXX_USE_CXX11_ABI=[01]' "$torch_prefix" --include=TorchConfig.cmake 2>/dev/null |
     head -n 1 | cut -d= -f2) || true
@@ -218,203 +249,118 @@ nvcc=$(command -v nvcc || true)
 if [ -z "$nvcc" ] && [ -x "${CUDA_HOME:-/usr/local/cuda}/bin/nvcc" ]; then nvcc=${CUDA_HOME:-/usr/local/cuda}/bin/nvcc; fi
 cuda_toolkit=""
 if [ -n "$nvcc" ]; then cuda_toolkit=$("$nvcc" --version 2>/dev/null | sed -n 's/.*release \([0-9.]*\),.*/\1/p'); fi
-glibc=$(getconf GNU_LIBC_VERSION 2>/dev/null | awk '{print $2}') || true
-WARNINGS=()
-if [ -n "$torch_cuda" ] && [ "$torch_cuda" != None ] && [ -n "$cuda_toolkit" ] && [ "$torch_cuda" != "$cuda_toolkit" ]; then
-  WARNINGS+=("torch was built for CUDA $torch_cuda, the toolkit is $cuda_toolkit: the executables load the toolkit's libcudart (use the same major.minor if anything fails at run time)")
+version_of() { "$@" 2>/dev/null | sed -n 1p || true; }  # the first line of a --version
+
+rec_begin run run
+rec_list phases "${phases[@]}"
+rec dry_run "$([ "$dry_run" -eq 1 ] && echo true || echo false)"
+rec jobs "$jobs"
+rec budget "$budget"
+rec build_dir "$build_dir"
+rec prefix "$prefix"
+rec torch_prefix "$torch_prefix"
+rec torch_abi "$torch_abi"
+rec nvcc "$nvcc"
+rec cuda_toolkit "$cuda_toolkit"
+rec driver "$driver"
+rec gpu "$gpu_name"
+rec glibc "$(getconf GNU_LIBC_VERSION 2>/dev/null | awk '{print $2}' || true)"
+rec cxx "$(version_of "${CXX:-c++}" --version)"
+rec cmake "$(version_of cmake --version)"
+rec ninja "$(version_of ninja --version)"
+rec ccache "$(command -v ccache >/dev/null && echo true || echo false)"
+
+# The test binaries that have [device] cases: test_<area> for each area of tests/CMakeLists.txt's
+# foreach list whose sources name the tag in a string.
+device_targets=() device_bins=()
+read -ra test_areas <<<"$(sed -n 's/^foreach(area \(.*\))$/\1/p' tests/CMakeLists.txt)"
+for area in "${test_areas[@]}"; do
+  if [ -f "tests/$area/CMakeLists.txt" ] && grep -rqE '"[^"]*\[device\][^"]*"' "tests/$area" --include='*.cpp'; then
+    device_targets+=("test_$area")
+    device_bins+=("$build_dir/tests/$area/test_$area")
+  fi
+done
+# The benchmarks' table (benchmarks.tsv) and the targets its commands name ({build}/<dir>/<target>).
+trim() {
+  local s=$1
+  s=${s#"${s%%[![:space:]]*}"}
+  s=${s%"${s##*[![:space:]]}"}
+  printf '%s' "$s"
+}
+bench_rows=() bench_targets=() bench_bins=()
+while IFS= read -r line || [ -n "$line" ]; do
+  case "$(trim "$line")" in '' | '#'*) continue ;; esac
+  bench_rows+=("$line")
+  first=$(trim "${line##*|}")
+  first=${first%% *}
+  if [[ "$first" == '{build}/'* ]]; then
+    t=${first##*/}
+    if [[ " ${bench_targets[*]} " != *" $t "* ]]; then
+      bench_targets+=("$t")
+      bench_bins+=("$build_dir/${first#\{build\}/}")
+    fi
+  fi
+done <"$G/benchmarks.tsv"
+
+# The host check: libtorch's ABI must be the cxx11 one of Debian's C++ libraries (yaml-cpp, spdlog,
+# OpenCV, GEOS's C++ core; GEOS is used through its C API, but the others are C++).
+host_error=""
+add_error() { host_error+="${host_error:+; }$(one_line "$1")"; }
+if [ "$want_build" -eq 1 ] && [ "$stop_after" != prefix ]; then  # the configure needs libtorch
+  if [ -z "$torch_prefix" ]; then
+    add_error "no libtorch: python3 $G/torch_query.py failed
+      ($(tail -n 3 "$logs/torch_query.log" 2>/dev/null | tr '\n' ' ' | sed 's/ *$//')) and no --torch-prefix"
+  elif [ "$torch_abi" != 1 ]; then
+    add_error "libtorch ${torch_version:-at $torch_prefix} was built with _GLIBCXX_USE_CXX11_ABI=${torch_abi:-?}
+      (torch._C._GLIBCXX_USE_CXX11_ABI); Debian's C++ libraries (yaml-cpp, spdlog, OpenCV) use the cxx11
+      ABI (=1), and the two cannot be linked together: use a wheel built with the cxx11 ABI (PyTorch's pip
+      wheels from 2.7 on, and 2.6's cu126 ones; earlier wheels are pre-cxx11) or a cxx11-ABI libtorch zip
+      (--torch-prefix)"
+  elif [ -z "$nvcc" ] && [ -n "$torch_cuda" ] && [ "$torch_cuda" != None ]; then
+    add_error "no nvcc (PATH, \$CUDA_HOME/bin, /usr/local/cuda/bin): the CMake config of libtorch $torch_version
+      (CUDA $torch_cuda) needs the CUDA toolkit"
+  fi
 fi
+if [ "$want_build" -eq 1 ] && { [ ! -f "$debs/stubs.txt" ] || ! compgen -G "$debs/*.deb" >/dev/null; }; then
+  add_error "no .deb files in $debs (run scripts/fetch_gpu_debs.sh on a Debian 12 machine and copy $debs here)"
+fi
+tools=(timeout env)
+if [ "$want_build" -eq 1 ]; then tools+=(dpkg-deb readelf ldd "${CC:-cc}" "${CXX:-c++}" cmake ninja); fi
+if [ "$want_device" -eq 1 ]; then tools+=(ctest ldd); fi
+if [ "$want_bench" -eq 1 ]; then tools+=(cmake ninja ldd); fi
+for tool in "${tools[@]}"; do
+  if ! command -v "$tool" >/dev/null 2>&1; then add_error "$tool not found"; fi
+done
+step_rc=0 step_seconds=0 step_limit=0 step_log="" step_status=ok
+if [ -n "$host_error" ]; then
+  fail_step host "$host_error"
+  if [ "$dry_run" -eq 0 ]; then finish; fi  # a dry run goes on to print the commands
+else
+  rec_step host step plain ok
+  rec torch_version "$torch_version"
+fi
+say "phases: ${phases[*]}; budget $budget s; build folder $build_dir"
 
-# ---- the prefix -------------------------------------------------------------------------------------
-lib_dirs() {  # the prefix's library folders, ':'-separated (for LD_LIBRARY_PATH and -rpath-link)
-  local dirs=$prefix/$ARCH_LIB
-  # Debian 12 is usr-merged, but a package may still ship /lib/x86_64-linux-gnu.
-  if [ -d "$prefix/lib/x86_64-linux-gnu" ]; then dirs+=:$prefix/lib/x86_64-linux-gnu; fi
-  echo "$dirs"
+# The environment of the tests and benchmarks (set_run_env once the prefix exists: lib_dirs looks).
+RUN_ENV=()
+set_run_env() {
+  RUN_ENV=(env "LD_LIBRARY_PATH=$(lib_dirs "$prefix")${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" FLEXMAP_TEST_DEVICE=cuda)
 }
-
-# make_stubs LIST LIBDIR: for every soname in LIST (fetch_gpu_debs.sh's stubs.txt) a small shared
-# library in LIBDIR that defines the listed functions: each prints what was called and aborts, but
-# those marked "noop" (called by imgcodecs' codec registration) just return. libopencv_imgcodecs
-# needs these libraries to load (it is linked with BIND_NOW), FlexMap never uses them (GDAL, DICOM
-# and OpenEXR images), and the real ones would bring ~55 MiB of .debs.
-make_stubs() {
-  local list=$1 libdir=$2 soname sym kind i
-  local -A syms=()
-  while read -r soname sym kind; do
-    case "$soname" in '' | '#'*) continue ;; esac
-    syms[$soname]+="${sym:+$sym${kind:+:$kind} }"
-  done <"$list"
-  mkdir -p "$prefix/flexmap_stubs"
-  for soname in "${!syms[@]}"; do
-    local src=$prefix/flexmap_stubs/$soname.c
-    {
-      echo "/* Written by scripts/gpu_check.sh from $list: a stand-in for $soname (docs/gpu_check.md). */"
-      echo "#include <stdio.h>"
-      echo "#include <stdlib.h>"
-      echo "static void called(const char* f) {"
-      printf '  fprintf(stderr, "gpu_check stub: %%s of %s was called; this prefix has no %s\\n", f);\n' "$soname" "$soname"
-      echo "  abort();"
-      echo "}"
-      i=0
-      for sym in ${syms[$soname]}; do
-        echo "void f$i(void) __asm__(\"${sym%:noop}\");"
-        case "$sym" in
-          *:noop) echo "void f$i(void) {}" ;;
-          *) echo "void f$i(void) { called(\"$sym\"); }" ;;
-        esac
-        i=$((i + 1))
-      done
-    } >"$src"
-    "${CC:-cc}" -shared -fPIC -O1 -o "$libdir/$soname" -Wl,-soname,"$soname" "$src"
-  done
-}
-
-# unpack_prefix: the .debs unpacked into $prefix, made usable where the packages' maintainer scripts
-# would have done it, plus the stubs and a pkg-config wrapper. Fails (set -e) on any error.
-unpack_prefix() {
-  local deb libdir=$prefix/$ARCH_LIB
-  # Emptied first, but only a folder this script made (it holds .gpu_check_prefix) or an empty one.
-  if [ -n "$(ls -A "$prefix" 2>/dev/null)" ] && [ ! -f "$prefix/.gpu_check_prefix" ]; then
-    echo "gpu_check: $prefix is not empty and was not made by gpu_check.sh: not touching it" >&2
-    return 1
+stop_if_failed() {  # stop_if_failed NAME: writes the result and exits when the step just run failed
+  if [ "$step_status" != ok ] && [ "$step_status" != dry-run ]; then
+    say "$1: $step_status, see $step_log"
+    if [ -f "$step_log" ]; then tail -n 20 "$step_log" >&2; fi
+    finish
   fi
-  rm -rf "$prefix"
-  mkdir -p "$prefix"
-  touch "$prefix/.gpu_check_prefix"
-  for deb in "$debs"/*.deb; do dpkg-deb -x "$deb" "$prefix"; done
-  # liblapack3 / libblas3 install into lapack/ and blas/; their postinst (update-alternatives) links
-  # liblapack.so.3 and libblas.so.3, the names opencv_core needs.
-  ln -sf lapack/liblapack.so.3 "$libdir/liblapack.so.3"
-  ln -sf blas/libblas.so.3 "$libdir/libblas.so.3"
-  make_stubs "$debs/stubs.txt" "$libdir"
-  # OpenCV's CMake config checks that the files of all its 56 modules exist; the prefix has three
-  # (core, imgproc, imgcodecs: what FlexMap links). OpenCVModules.cmake includes every
-  # OpenCVModules-*.cmake in name order before that check, so this file, sorting after
-  # OpenCVModules-release.cmake, removes the modules whose files are missing from the check.
-  cat >"$libdir/cmake/opencv4/OpenCVModules-zz-flexmap.cmake" <<'EOF'
-# Written by scripts/gpu_check.sh (docs/gpu_check.md): only the OpenCV modules whose libraries are
-# in this prefix stay in the existence check of OpenCVModules.cmake.
-set(_flexmap_present)
-foreach(_flexmap_t IN LISTS _cmake_import_check_targets)
-  set(_flexmap_ok TRUE)
-  foreach(_flexmap_f IN LISTS "_cmake_import_check_files_for_${_flexmap_t}")
-    if(NOT EXISTS "${_flexmap_f}")
-      set(_flexmap_ok FALSE)
-    endif()
-  endforeach()
-  if(_flexmap_ok)
-    list(APPEND _flexmap_present ${_flexmap_t})
-  endif()
-endforeach()
-set(_cmake_import_check_targets ${_flexmap_present})
-EOF
-  # pkg-config: the prefix's pkgconf, which reads only the prefix's .pc files and puts the prefix
-  # in front of the paths they name (their prefix is /usr).
-  mkdir -p "$prefix/flexmap_bin"
-  cat >"$prefix/flexmap_bin/pkg-config" <<EOF
-#!/bin/sh
-# Written by scripts/gpu_check.sh: pkgconf of $prefix for that prefix only.
-export LD_LIBRARY_PATH="$(lib_dirs)\${LD_LIBRARY_PATH:+:\$LD_LIBRARY_PATH}"
-export PKG_CONFIG_LIBDIR="$prefix/$ARCH_LIB/pkgconfig:$prefix/usr/lib/pkgconfig:$prefix/usr/share/pkgconfig"
-export PKG_CONFIG_SYSROOT_DIR="$prefix"
-unset PKG_CONFIG_PATH
-exec "$prefix/usr/bin/pkgconf" "\$@"
-EOF
-  chmod +x "$prefix/flexmap_bin/pkg-config"
 }
 
-# check_prefix: every library FlexMap links loads from the prefix, every symbol resolves (ldd -r
-# relocates like the loader), pkg-config works and OpenCV reads and writes PNG and JPEG with the
-# stubs in place. Prints the problems; fails if there are any.
-check_prefix() {
-  local lib bad=0 libdir=$prefix/$ARCH_LIB
-  for lib in libopencv_core.so libopencv_imgproc.so libopencv_imgcodecs.so libyaml-cpp.so libspdlog.so \
-    libfmt.so libgeos_c.so liblz4.so; do
-    if ! LD_LIBRARY_PATH=$(lib_dirs) ldd -r "$libdir/$lib" >"$logs/ldd_$lib.txt" 2>&1; then bad=1; fi
-    if grep -E 'not found|undefined symbol' "$logs/ldd_$lib.txt" >&2; then bad=1; fi
-  done
-  if ! "$prefix/flexmap_bin/pkg-config" --cflags --libs liblz4 >&2; then bad=1; fi
-  # imgcodecs with the stubs: write, read and encode PNG and JPEG as FlexMap does (no stub may abort).
-  local dir=$prefix/flexmap_stubs
-  cat >"$dir/codec_check.cpp" <<'EOF'
-// Written by scripts/gpu_check.sh: PNG / JPEG round trips through the prefix's OpenCV.
-#include <cstdio>
-#include <string>
-#include <vector>
-
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
-int main(int, char** argv) {
-  const std::string dir = argv[1];
-  cv::Mat img(64, 96, CV_8UC3, cv::Scalar(10, 200, 30));
-  cv::line(img, {0, 0}, {95, 63}, cv::Scalar(255, 255, 255), 2);
-  std::vector<uchar> png;
-  const bool written = cv::imwrite(dir + "/check.png", img) && cv::imwrite(dir + "/check.jpg", img) &&
-                       cv::imencode(".png", img, png);
-  const cv::Mat a = cv::imread(dir + "/check.png", cv::IMREAD_COLOR), b = cv::imread(dir + "/check.jpg");
-  const bool ok = written && !a.empty() && cv::norm(a, img, cv::NORM_INF) == 0 && b.size() == img.size();
-  std::printf("codec check: %s\n", ok ? "PNG and JPEG round trips ok" : "FAILED");
-  return ok ? 0 : 1;
-}
-EOF
-  if ! "${CXX:-c++}" -std=c++17 -O1 -isystem "$prefix/usr/include/opencv4" "$dir/codec_check.cpp" -o "$dir/codec_check" \
-    -L"$libdir" -lopencv_imgcodecs -lopencv_imgproc -lopencv_core -Wl,-rpath-link,"$(lib_dirs)" >&2 ||
-    ! LD_LIBRARY_PATH=$(lib_dirs) "$dir/codec_check" "$dir" >&2; then
-    bad=1
-  fi
-  return "$bad"
-}
-
-# check_host_versions: the symbol versions that the prefix's libraries need from the host's glibc,
-# libstdc++, libgcc_s and zlib must be defined by the host's copies (Debian 12 is newer than most
-# hosts). Prints what is missing; fails if anything is.
-check_host_versions() {
-  local ldconfig soname hostlib bad=0
-  ldconfig=$(command -v ldconfig || echo /sbin/ldconfig)
-  declare -A need=()
-  while read -r soname ver; do
-    need[$soname]+="$ver "
-  done < <(find "$prefix/$ARCH_LIB" -name '*.so*' -type f -exec readelf -V -W {} + 2>/dev/null | awk '
-    /^File: / {needs = 0; next}  # readelf names each file when given several
-    /^Version needs section/ {needs = 1; next}
-    /^Version (definition|symbols) section/ {needs = 0}
-    needs && /File: / {file = $0; sub(/.*File: /, "", file); sub(/ .*/, "", file)}
-    needs && /Name: / {name = $0; sub(/.*Name: /, "", name); sub(/ .*/, "", name); print file, name}' | sort -u)
-  for soname in "${HOST_LIBS[@]}"; do
-    [ -n "${need[$soname]:-}" ] || continue
-    hostlib=$("$ldconfig" -p 2>/dev/null | awk -v n="$soname" '$1 == n && /x86-64/ && !found {print $NF; found = 1}')
-    if [ -z "$hostlib" ]; then
-      say "$soname: not found on this host (ldconfig -p), the Debian 12 libraries need it"
-      bad=1
-      continue
-    fi
-    local have missing=()
-    have=" $(readelf -V -W "$hostlib" | awk '/^Version definition section/ {d = 1; next}
-      /^Version (needs|symbols) section/ {d = 0}
-      d && /Name: / {n = $0; sub(/.*Name: /, "", n); sub(/ .*/, "", n); printf "%s ", n}') "
-    for ver in ${need[$soname]}; do
-      case "$have" in *" $ver "*) ;; *) missing+=("$ver") ;; esac
-    done
-    if [ "${#missing[@]}" -gt 0 ]; then
-      say "this host's $soname ($hostlib) lacks ${missing[*]}, which the Debian 12 libraries need"
-      bad=1
-    fi
-  done
-  if [ "$bad" -ne 0 ]; then
-    say "Debian 12's libraries need glibc >= 2.34 and a libstdc++ of GCC >= 12 (GLIBCXX_3.4.30) at run time;"
-    say "this host has glibc ${glibc:-?} ($(ldd --version 2>/dev/null | sed -n 1p)): use a newer host"
-    say "(Ubuntu 22.04 / 24.04, Debian 12) or a container of one"
-  fi
-  return "$bad"
-}
-
-# ---- configure and build ----------------------------------------------------------------------------
-configure_args() {  # the configure command line
-  local libs
-  libs=$(lib_dirs)
+# ---- the build phase ------------------------------------------------------------------------------
+configure_args() {  # the configure command line, NUL-separated
+  local libs tp=$torch_prefix
+  libs=$(lib_dirs "$prefix")
+  if [ -z "$tp" ]; then tp="<torch.utils.cmake_prefix_path>"; fi  # a dry run without torch
   local c=(cmake -S "$root" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release
-    "-DCMAKE_PREFIX_PATH=$torch_prefix;$prefix/usr"
+    "-DCMAKE_PREFIX_PATH=$tp;$prefix/usr"
     -DFLEXMAP_USE_TCMALLOC=OFF  # not in the prefix; the wheel's libtorch allocates CUDA memory itself
     # The prefix's CMake packages, named one by one (CMake searches lib/x86_64-linux-gnu only when
     # it detects a Debian-style multiarch compiler).
@@ -441,304 +387,164 @@ configure_args() {  # the configure command line
     # project has no CUDA sources: this only settles the CUDA language's checks).
     c+=("-DTORCH_CUDA_ARCH_LIST=$gpu_arch" "-DCMAKE_CUDA_ARCHITECTURES=${gpu_arch/./}")
   fi
-  local cudnn_lib
-  cudnn_lib=$(find "${cudnn_dir:-/nonexistent}/lib" -name 'libcudnn.so.*' -print -quit 2>/dev/null) || true
-  if [ -n "$cudnn_lib" ] && [ -f "$cudnn_dir/include/cudnn.h" ]; then
-    c+=("-DCUDNN_INCLUDE_PATH=$cudnn_dir/include" "-DCUDNN_LIBRARY_PATH=$cudnn_lib")
+  if [ -n "$cudnn_include" ] && [ -n "$cudnn_library" ]; then  # the wheel's nvidia-cudnn package
+    c+=("-DCUDNN_INCLUDE_PATH=$cudnn_include" "-DCUDNN_LIBRARY_PATH=$cudnn_library")
   fi
   printf '%s\0' "${c[@]}" "${extra_cmake[@]}"
 }
 
-# ---- tests ---------------------------------------------------------------------------------------------
-# The test binaries: test_<area> for each area of tests/CMakeLists.txt's foreach list that has a
-# CMakeLists.txt, in <build-dir>/tests/<area>/.
-test_binaries() {
-  local area areas
-  read -ra areas <<<"$(sed -n 's/^foreach(area \(.*\))$/\1/p' tests/CMakeLists.txt)"
-  for area in "${areas[@]}"; do
-    if [ -f "tests/$area/CMakeLists.txt" ]; then echo "$build_dir/tests/$area/test_$area"; fi
-  done
-}
-# parse_catch_xml FILE: "passed failed" of the test cases of a Catch2 XML report, then one failing
-# test case per line. A case without a result (the binary crashed or was killed) counts as failed.
-parse_catch_xml() {
-  awk '
-    function unescape(s) {
-      gsub(/&quot;/, "\"", s); gsub(/&apos;/, "\047", s); gsub(/&lt;/, "<", s); gsub(/&gt;/, ">", s)
-      gsub(/&amp;/, "\\&", s); return s
-    }
-    /<TestCase name="/ {name = $0; sub(/.*<TestCase name="/, "", name); sub(/" .*/, "", name); open = 1}
-    /<OverallResult success="true"/ && open {passed++; open = 0}
-    /<OverallResult success="false"/ && open {failing[++failed] = unescape(name); open = 0}
-    END {
-      if (open) failing[++failed] = unescape(name) " (no result: crashed or killed)"
-      print passed + 0, failed + 0
-      for (i = 1; i <= failed; i++) print failing[i]
-    }' "$1"
-}
-
-RUN_ENV=()  # the environment of the tests and benchmarks (set after the prefix exists)
-run_device_tests() {
-  local bin name count passed failed total_passed=0 total_failed=0 failing=() binaries="" without=()
-  for bin in $(test_binaries); do
-    name=$(basename "$bin")
-    if [ "$dry_run" -eq 0 ]; then
-      if [ ! -x "$bin" ]; then
-        failing+=("$name: not built")
-        total_failed=$((total_failed + 1))
-        continue
-      fi
-      # One start per binary: Catch2 v2's tag list ("   2  [device]" ... "19 tags"). A binary that
-      # does not start prints no such list.
-      local tags
-      tags=$("${RUN_ENV[@]}" "$bin" --list-tags 2>/dev/null) || true  # exits with the number of tags
-      count=$(awk '$2 == "[device]" {print $1}' <<<"$tags")
-      if ! grep -qE '^[0-9]+ tags?$' <<<"$tags"; then
-        failing+=("$name: does not start (try: ${RUN_ENV[*]} $bin --list-tags)")
-        total_failed=$((total_failed + 1))
-        continue
-      fi
-      if [ -z "$count" ]; then
-        without+=("$name")
-        continue
-      fi
-    fi
-    if [ "$dry_run" -eq 0 ]; then rm -f "$logs/$name.xml"; fi  # no report of an earlier run
-    run_step "$name" 180 "${RUN_ENV[@]}" "$bin" "[device]" -r xml -o "$logs/$name.xml"
-    passed=0 failed=0
-    if [ "$dry_run" -eq 0 ]; then
-      local lines=() line
-      if [ -f "$logs/$name.xml" ]; then mapfile -t lines < <(parse_catch_xml "$logs/$name.xml"); fi
-      read -r passed failed <<<"${lines[0]:-0 0}"
-      for line in "${lines[@]:1}"; do failing+=("$name: $line"); done
-      if [ "$step_rc" -ne 0 ] && [ "$failed" -eq 0 ]; then  # it failed before or outside a test case
-        failed=1
-        failing+=("$name: exit code $step_rc ($step_status; $step_log)")
-      fi
-    fi
-    total_passed=$((total_passed + passed)) total_failed=$((total_failed + failed))
-    binaries+="${binaries:+, }$(json_str "$name"): {\"status\": $(json_str "$step_status"), \"exit_code\": $step_rc"
-    binaries+=", \"seconds\": $step_seconds, \"passed\": $passed, \"failed\": $failed, \"log\": $(json_str "$step_log")}"
-  done
-  local status=ok
-  if [ "$dry_run" -eq 1 ]; then status=dry-run; elif [ "$total_failed" -gt 0 ]; then status=failed; fi
-  if [ "$dry_run" -eq 0 ] && [ -z "$binaries" ] && [ "$total_failed" -eq 0 ]; then status=no-tests; fi
-  if [ "$status" = failed ]; then FAILED+=(tests); fi
-  TESTS_JSON="{\"status\": $(json_str "$status"), \"selector\": \"[device]\", \"env\": {\"FLEXMAP_TEST_DEVICE\": \"cuda\"}"
-  TESTS_JSON+=", \"passed\": $total_passed, \"failed\": $total_failed, \"failing\": $(json_list "${failing[@]}")"
-  TESTS_JSON+=", \"binaries\": {$binaries}, \"without_device_tests\": $(json_list "${without[@]}")}"
-}
-
-# ---- benchmarks -------------------------------------------------------------------------------------
-# records LOG [TEXT_PARSER]: the JSON lines a benchmark printed (lines that start with '{') as a JSON
-# list; when there are none, what TEXT_PARSER makes of its text output; [] without a log.
-records() {
-  local r="[]"
-  if [ -f "$1" ]; then
-    r=$(awk 'BEGIN {printf "["} /^\{/ {printf "%s%s", n++ ? ", " : "", $0} END {printf "]"}' "$1")
+if [ "$want_build" -eq 1 ]; then
+  run_step prefix 120 bash "$G/prefix.sh" "$debs" "$prefix"
+  rec_step prefix step plain
+  rec debs "$(find "$debs" -maxdepth 1 -name '*.deb' 2>/dev/null | wc -l)"
+  stop_if_failed prefix
+  set_run_env
+  if [ "$stop_after" = prefix ]; then
+    say "prefix ready; to use it by hand:"
+    echo "export LD_LIBRARY_PATH=$(lib_dirs "$prefix")\${LD_LIBRARY_PATH:+:\$LD_LIBRARY_PATH}" >&2
+    echo "export PKG_CONFIG=$prefix/flexmap_bin/pkg-config" >&2
+    finish
   fi
-  echo "$r"
-}
-
-run_benchmarks() {
-  local b=$build_dir/bench r fields status
-  # (1) VGGT-1B forward, bf16 autocast, 518 x 294, on CUDA, next to a bf16 matmul's TFLOP/s.
-  local vggt=("$b/bench_vggt" forward --preset 1b --height 294 --width 518 --frames 1 --repeats 5 --device cuda --bf16 --json)
-  run_step vggt_forward 120 "${RUN_ENV[@]}" "${vggt[@]}"
-  r=$(records "$step_log")
-  status=$step_status
-  if [ "$status" = ok ] && [ "$r" = "[]" ]; then status=incomplete; fi
-  fields="\"command\": $(json_list "${vggt[@]}"), \"results\": $r"
-  if [ "$status" = ok ] && [[ "$r" == *'"peak_mib": -1'* ]]; then
-    status=incomplete
-    fields+=", \"missing\": \"peak CUDA memory (the build did not find libc10_cuda)\""
-  fi
-  finish_step vggt_forward "$fields" "$status"
-
-  # (2) FlexMap inference frames/s, paper preset, 1 and 6 views, one frame, CUDA (bf16 autocast).
-  # shellcheck disable=SC2054  # 1,6 is one argument
-  local infer=("$build_dir/apps/flexmap_bench" --preset paper --views 1,6 --frames 1 --devices cuda --repeats 5)
-  run_step flexmap_inference 150 "${RUN_ENV[@]}" "${infer[@]}"
-  r=$(records "$step_log")
-  status=$step_status
-  fields="\"command\": $(json_list "${infer[@]}"), \"results\": $r"
-  if [ "$status" = ok ] && [ "$r" = "[]" ]; then status=incomplete; fi
-  # peak_mib -1: libtorch without the CUDA allocator's statistics (FLEXMAP_WITH_CUDA unset).
-  if [ "$status" = ok ] && [[ "$r" == *'"peak_mib": -1'* ]]; then
-    status=incomplete
-    fields+=", \"missing\": \"peak CUDA memory (the build did not find libc10_cuda)\""
-  fi
-  finish_step flexmap_inference "$fields" "$status"
-
-  # (3) One paper-preset training step at S = 24 (all6, T = 4, B = 1) on the synthetic world,
-  # 294 x 518, CUDA with bf16 autocast. No shipped config combines the paper model with the
-  # synthetic data, so one is written here (_base_ takes absolute paths).
-  local cfg=$build_dir/gpu_check_train_paper.yaml
-  cat >"$cfg" <<EOF
-# Written by scripts/gpu_check.sh: the paper model on the synthetic world, CUDA, bf16 autocast.
-_base_: [$root/configs/_base_/model/flexmap_paper.yaml, $root/configs/_base_/data/synthetic.yaml,
-         $root/configs/_base_/train/paper.yaml]
-run: {name: gpu_check_train, device: cuda}
-data: {image_size: [294, 518]}
-train: {bf16: true, activation_checkpointing: true}
-model: {geometry: {random_weights: true}}  # timing only: no checkpoint
-EOF
-  local train=("$b/bench_train" --config "$cfg" --sizes 24 --frames-per-batch 24 --steps 3 --threads "$(nproc)" --json)
-  run_step train_step 180 "${RUN_ENV[@]}" "${train[@]}"
-  r=$(records "$step_log")
-  status=$step_status
-  fields="\"command\": $(json_list "${train[@]}"), \"config\": $(json_str "$cfg"), \"results\": $r"
-  if [ "$status" = ok ] && [ "$r" = "[]" ]; then status=incomplete; fi
-  if [ "$status" = ok ] && [[ "$r" != *'"cuda_peak_gib"'* || "$r" == *'"cuda_peak_gib": -1'* ]]; then
-    status=incomplete
-    fields+=", \"missing\": \"peak CUDA memory (cuda_peak_gib)\""
-  fi
-  finish_step train_step "$fields" "$status"
-
-  # (4) The same step without gradient checkpointing: what checkpointing saves on the GPU.
-  local plain=("${train[@]}" --set train.activation_checkpointing=false)
-  run_step train_step_no_checkpointing 180 "${RUN_ENV[@]}" "${plain[@]}"
-  r=$(records "$step_log")
-  status=$step_status
-  if [ "$status" = ok ] && [ "$r" = "[]" ]; then status=incomplete; fi
-  finish_step train_step_no_checkpointing "\"command\": $(json_list "${plain[@]}"), \"results\": $r" "$status"
-}
-
-# ---- the result -------------------------------------------------------------------------------------
-TESTS_JSON='{"status": "not-run"}'
-build_seconds=null
-write_result() {
-  local k steps="" benches="" ok=true
-  for k in host prefix configure build runtime_libs; do
-    if [ -n "${STEP[$k]:-}" ]; then steps+="${steps:+, }\"$k\": ${STEP[$k]}"; fi
-  done
-  for k in vggt_forward flexmap_inference train_step train_step_no_checkpointing; do
-    if [ -n "${STEP[$k]:-}" ]; then benches+="${benches:+, }\"$k\": ${STEP[$k]}"; fi
-  done
-  if [ "${#FAILED[@]}" -gt 0 ]; then ok=false; fi
-  {
-    echo "{\"check\": \"scripts/gpu_check.sh\", \"ok\": $ok, \"dry_run\": $([ "$dry_run" -eq 1 ] && echo true || echo false),"
-    echo " \"date\": $(json_str "$(date -u +%Y-%m-%dT%H:%M:%SZ)"), \"host\": $(json_str "$(hostname)"),"
-    echo " \"torch\": {\"version\": $(json_str "$torch_version"), \"cuda\": $(json_str "$torch_cuda"), \"cxx11_abi\": $(json_str "$torch_abi"), \"cmake_prefix\": $(json_str "$torch_prefix")},"
-    echo " \"cuda_toolkit\": {\"nvcc\": $(json_str "$nvcc"), \"version\": $(json_str "$cuda_toolkit")},"
-    echo " \"gpu\": {\"name\": $(json_str "$gpu_name"), \"capability\": $(json_str "$gpu_arch"), \"driver\": $(json_str "$driver"), \"torch_sees_cuda\": $(case "$cuda_ok" in 1) echo true ;; 0) echo false ;; *) echo null ;; esac)}, \"glibc\": $(json_str "$glibc"),"
-    echo " \"tools\": {\"cxx\": $(json_str "$("${CXX:-c++}" --version 2>/dev/null | sed -n 1p)"), \"cmake\": $(json_str "$(cmake --version 2>/dev/null | sed -n 1p)"), \"ccache\": $(command -v ccache >/dev/null && echo true || echo false)},"
-    echo " \"jobs\": $jobs, \"build_seconds\": $build_seconds, \"total_seconds\": $SECONDS,"
-    echo " \"steps\": {$steps},"
-    echo " \"tests\": $TESTS_JSON,"
-    echo " \"benchmarks\": {$benches},"
-    echo " \"failed\": $(json_list "${FAILED[@]}"), \"warnings\": $(json_list "${WARNINGS[@]}")}"
-  } >"$out"
-  # The JSON must parse: check it where Python exists (the GPU host).
-  if command -v python3 >/dev/null 2>&1 && ! python3 -c 'import json, sys; json.load(open(sys.argv[1]))' "$out" >&2; then
-    say "the result $out is not valid JSON (a bug of this script)"
-    FAILED+=(json)
-  fi
-  cat "$out"
-  say "result: $out, logs: $logs"
-  if [ "${#FAILED[@]}" -gt 0 ]; then
-    say "failed or incomplete: ${FAILED[*]}"
-    exit 1
-  fi
-  exit 0
-}
-
-# ---- main ---------------------------------------------------------------------------------------------
-step_rc=0 step_seconds=0 step_limit=0 step_log="" step_status=ok
-# The host: libtorch's ABI must be the cxx11 one of Debian's C++ libraries (yaml-cpp, spdlog, OpenCV,
-# GEOS's C++ core; GEOS is used through its C API, but the others are C++).
-host_error=""
-if [ -z "$torch_prefix" ]; then
-  host_error="no libtorch: python3 -c 'import torch' failed ($(log_tail "$logs/torch_query.log" 3)) and no --torch-prefix"
-elif [ "$torch_abi" != 1 ]; then
-  host_error="libtorch ${torch_version:-at $torch_prefix} was built with _GLIBCXX_USE_CXX11_ABI=${torch_abi:-?} (torch._C._GLIBCXX_USE_CXX11_ABI); Debian's C++ libraries (yaml-cpp, spdlog, OpenCV) use the cxx11 ABI (=1), and the two cannot be linked together: use a wheel built with the cxx11 ABI (PyTorch's pip wheels are from 2.7 on; older ones are pre-cxx11) or a cxx11-ABI libtorch zip (--torch-prefix)"
-elif [ "$mode" = full ] && [ -z "$nvcc" ] && [ "$dry_run" -eq 0 ]; then
-  host_error="no nvcc (PATH, \$CUDA_HOME/bin, /usr/local/cuda/bin): libtorch's CMake config needs the CUDA toolkit"
-fi
-for tool in dpkg-deb readelf ldd cmake ninja timeout "${CC:-cc}" "${CXX:-c++}"; do
-  if ! command -v "$tool" >/dev/null 2>&1; then host_error+="${host_error:+; }$tool not found"; fi
-done
-if [ ! -f "$debs/stubs.txt" ] || ! compgen -G "$debs/*.deb" >/dev/null; then
-  host_error+="${host_error:+; }no .deb files in $debs (run scripts/fetch_gpu_debs.sh on a Debian 12 machine and copy $debs here)"
-fi
-if [ -n "$host_error" ]; then
-  fail_step host "$host_error"
-  if [ "$dry_run" -eq 0 ]; then write_result; fi  # a dry run goes on to print the commands
-else
-  step_status=ok
-  finish_step host "\"torch_version\": $(json_str "$torch_version"), \"cxx11_abi\": $(json_str "$torch_abi")"
-fi
-
-# The prefix.
-if [ "$dry_run" -eq 1 ]; then
-  say "prefix: dpkg-deb -x <each of $debs/*.deb> $prefix; stubs from $debs/stubs.txt; pkg-config wrapper"
-  step_status=dry-run
-  finish_step prefix
-else
-  t0=$SECONDS step_rc=0
-  # A subshell outside any `if` / `||`, so that set -e stops it at the first failing command.
-  set +e
-  (
-    set -e
-    unpack_prefix
-    check_host_versions  # first: on too old a host the loader checks below fail less clearly
-    check_prefix
-  ) >"$logs/prefix.log" 2>&1
-  step_rc=$?
-  set -e
-  step_status=ok
-  if [ "$step_rc" -ne 0 ]; then step_status=failed; fi
-  step_seconds=$((SECONDS - t0)) step_log=$logs/prefix.log
-  finish_step prefix "\"prefix\": $(json_str "$prefix"), \"debs\": $(find "$debs" -name '*.deb' | wc -l)"
-  if [ "$step_status" != ok ]; then
-    say "prefix: failed, see $step_log"
-    tail -n 20 "$step_log" >&2
-    write_result
-  fi
-fi
-RUN_ENV=(env "LD_LIBRARY_PATH=$(lib_dirs)${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" FLEXMAP_TEST_DEVICE=cuda)
-if [ "$mode" = unpack ]; then
-  say "prefix ready; to use it by hand:"
-  echo "export LD_LIBRARY_PATH=$(lib_dirs)\${LD_LIBRARY_PATH:+:\$LD_LIBRARY_PATH}" >&2
-  echo "export PKG_CONFIG=$prefix/flexmap_bin/pkg-config" >&2
-  write_result
-fi
-
-# Configure (fresh: a build folder configured against another libtorch or prefix would mislead),
-# then build everything (libraries, apps, tests, benches); -k 0 keeps going past a failing target so
-# that the tests and benchmarks that did build still run. --no-build reuses the build folder.
-if [ "$no_build" -eq 1 ]; then
-  step_status=reused step_rc=0 step_seconds=0 step_limit=0 step_log=""
-  finish_step configure "\"build_dir\": $(json_str "$build_dir")"
-  finish_step build
-else
+  # A fresh configure: a build folder configured against another libtorch or prefix would mislead.
+  # The C++ standard and the CUDA::nvToolsExt guard are the project's (cmake/FlexmapTorchCompat.cmake).
   mapfile -d '' cfg < <(configure_args)
   if [ "$dry_run" -eq 0 ]; then rm -f "$build_dir/CMakeCache.txt"; fi
   run_step configure 180 "${cfg[@]}"
-  torch_from_cmake=$(sed -n 's/^-- flexmap: libtorch \([^ ]*\) .*/\1/p' "$step_log" 2>/dev/null | sed -n 1p) || true
-  finish_step configure "\"command\": $(json_list "${cfg[@]}"), \"libtorch_found\": $(json_str "$torch_from_cmake")"
-  if [ "$step_status" != ok ] && [ "$step_status" != dry-run ]; then write_result; fi
-  if [ "$mode" = configure ]; then write_result; fi
-
-  run_step build 420 cmake --build "$build_dir" --parallel "$jobs" -- -k 0
-  build_seconds=$step_seconds
-  units=$(grep -c '^build [^:]*\.o:' "$build_dir/build.ninja" 2>/dev/null) || true
-  finish_step build "\"translation_units\": ${units:-0}"
+  rec_step configure step configure
+  rec_list command "${cfg[@]}"
+  stop_if_failed configure
+  if [ "$stop_after" = configure ]; then finish; fi
+  # Only what the device phase runs; -k 0 keeps going past a failing target.
+  run_step build 420 cmake --build "$build_dir" --parallel "$jobs" --target "${device_targets[@]}" -- -k 0
+  rec_step build step build
+  rec_list targets "${device_targets[@]}"
+else
+  # Reuse: the prefix and the build folder of an earlier build phase.
+  step_rc=0 step_seconds=0 step_limit=0 step_log="" step_status=reused
+  if [ "$dry_run" -eq 1 ]; then
+    say "reuse: $prefix and $build_dir as they are"
+    step_status=dry-run
+  elif [ ! -f "$prefix/.gpu_check_prefix" ] || [ ! -f "$build_dir/build.ninja" ]; then
+    fail_step reuse "no prefix at $prefix or no configured build folder at $build_dir: run the build phase
+      first (--phase build)"
+    finish
+  fi
+  rec_step reuse step plain
+  set_run_env
 fi
 
-# Executables that cannot find a library at run time (ldd prints "not found").
-if [ "$dry_run" -eq 0 ]; then
-  t0=$SECONDS
-  unresolved=$(find "$build_dir/tests" "$build_dir/bench" "$build_dir/apps" -maxdepth 2 -type f -executable \
-    \( -name 'test_*' -o -name 'bench_*' -o -name 'flexmap_*' \) -exec "${RUN_ENV[@]}" ldd {} + 2>/dev/null |
-    grep 'not found' | sort -u) || true
-  step_seconds=$((SECONDS - t0)) step_rc=0 step_log="" step_limit=0 step_status=ok
-  if [ -n "$unresolved" ]; then step_status=failed step_rc=1; fi
-  not_found=()
-  if [ -n "$unresolved" ]; then mapfile -t not_found <<<"$unresolved"; fi
-  finish_step runtime_libs "\"not_found\": $(json_list "${not_found[@]}")"
+# check_runtime_libs NAME FILES...: executables that cannot find a library at run time (ldd prints
+# "not found"); one not built is listed apart (its build step failed already).
+check_runtime_libs() {
+  local name=$1 f not_found=() not_built=() t0=$SECONDS
+  shift
+  step_rc=0 step_seconds=0 step_limit=0 step_log="" step_status=ok
+  if [ "$dry_run" -eq 1 ]; then
+    say "$name: ${RUN_ENV[*]:0:2} ldd $*"
+    step_status=dry-run
+  else
+    for f in "$@"; do
+      if [ ! -x "$f" ]; then
+        not_built+=("${f#"$build_dir"/}")
+        continue
+      fi
+      mapfile -t -O "${#not_found[@]}" not_found < <("${RUN_ENV[@]}" ldd "$f" 2>&1 | grep 'not found' |
+        sed "s|^[[:space:]]*|$(basename "$f"): |")
+    done
+    if [ "${#not_found[@]}" -gt 0 ]; then step_status=failed step_rc=1; fi
+    step_seconds=$((SECONDS - t0))
+    say "$name: $step_status (${#not_found[@]} not found, ${#not_built[@]} not built)"
+  fi
+  rec_step "$name" step plain
+  rec_list not_found "${not_found[@]}"
+  rec_list not_built "${not_built[@]}"
+}
+
+# ---- the device phase -------------------------------------------------------------------------------
+version_ge() { [ "$(printf '%s\n%s\n' "$2" "$1" | sort -V | head -n 1)" = "$2" ]; }  # version_ge A B: A >= B
+if [ "$want_device" -eq 1 ]; then
+  check_runtime_libs runtime_libs "${device_bins[@]}"
+  # The names of each binary's [device] cases, for the per-case results (Catch2 2, else 3).
+  case_lists=()
+  for bin in "${device_bins[@]}"; do
+    list=$logs/cases/$(basename "$bin").txt
+    case_lists+=("$list")
+    if [ "$dry_run" -eq 1 ]; then
+      say "cases: $(printf '%q ' "${RUN_ENV[@]}" "$bin" "[device]" --list-test-names-only)> $list"
+      continue
+    fi
+    timeout 60 "${RUN_ENV[@]}" "$bin" "[device]" --list-test-names-only >"$list" 2>&1 </dev/null || true
+    if grep -q 'nrecognised' "$list"; then
+      timeout 60 "${RUN_ENV[@]}" "$bin" "[device]" --list-tests --verbosity quiet >"$list" 2>&1 </dev/null || true
+    fi
+  done
+  # ctest -L device: the <binary>_device entries (tests/CMakeLists.txt), those of the built binaries only.
+  ctest_version=$(ctest --version 2>/dev/null | sed -n 's/^ctest version \([0-9.]*\).*/\1/p') || true
+  limit=$(cut_limit 180)
+  selector=(-L device -R "^($(IFS='|'; echo "${device_targets[*]}"))_device\$")
+  ctest_cmd=(env -C "$build_dir" "${RUN_ENV[@]:1}" ctest "${selector[@]}" --output-on-failure
+    --timeout "$((limit > 15 ? limit - 10 : 5))")
+  junit=""
+  if [ -z "$ctest_version" ] || version_ge "$ctest_version" 3.21; then  # --output-junit: CMake >= 3.21
+    junit=$logs/device_tests.junit.xml
+    ctest_cmd+=(--output-junit "$junit")
+    if [ "$dry_run" -eq 0 ]; then rm -f "$junit"; fi
+  fi
+  if [ -z "$ctest_version" ] || version_ge "$ctest_version" 3.17; then ctest_cmd+=(--no-tests=error); fi
+  run_step device_tests 180 "${ctest_cmd[@]}"
+  rec_step device_tests tests ctest
+  rec selector "ctest ${selector[*]}"
+  rec junit "$junit"
+  rec_list command "${ctest_cmd[@]}"
+  rec_list binaries "${device_targets[@]}"
+  rec_list case_lists "${case_lists[@]}"
 fi
 
-run_device_tests
-run_benchmarks
-write_result
+# ---- the bench phase --------------------------------------------------------------------------------
+if [ "$want_bench" -eq 1 ]; then
+  if [ "$no_build" -eq 1 ]; then
+    step_rc=0 step_seconds=0 step_limit=0 step_log="" step_status=reused
+    if [ "$dry_run" -eq 1 ]; then step_status=dry-run; fi
+    say "bench_build: --no-build, the targets as they are: ${bench_targets[*]}"
+  else
+    run_step bench_build 240 cmake --build "$build_dir" --parallel "$jobs" --target "${bench_targets[@]}" -- -k 0
+  fi
+  rec_step bench_build step build
+  rec_list targets "${bench_targets[@]}"
+  check_runtime_libs bench_runtime_libs "${bench_bins[@]}"
+  # One loop over the table: name | limit_s | when | rows | keep | command.
+  for row in "${bench_rows[@]}"; do
+    IFS='|' read -r name limit when rows keep cmdline <<<"$row"
+    name=$(trim "$name") limit=$(trim "$limit") when=$(trim "$when") rows=$(trim "$rows") keep=$(trim "$keep")
+    read -ra words <<<"$cmdline"
+    cmd=()
+    for w in "${words[@]}"; do
+      w=${w//'{build}'/$build_dir}
+      w=${w//'{root}'/$root}
+      w=${w//'{threads}'/$(nproc)}
+      w=${w//'{jobs}'/$jobs}
+      w=${w//'{nccl}'/${nccl_dir:-<nvidia-nccl>}}
+      cmd+=("$w")
+    done
+    keeps=()
+    if [ "$keep" != - ]; then IFS=, read -ra keeps <<<"$keep"; fi
+    if [ "$when" = nccl ] && [ -z "$nccl_dir" ] && [ "$dry_run" -eq 0 ]; then
+      step_rc=0 step_seconds=0 step_limit=0 step_log=""
+      say "$name: not applicable (the wheel ships no nvidia-nccl headers)"
+      rec_step "$name" bench plain not-applicable
+      rec reason "no include/nccl.h in the wheel's nvidia packages (nvidia-nccl)"
+    else
+      # The project's executables run with the prefix's libraries; other commands (the NCCL build's
+      # cmake) with the host's own.
+      if [[ "${words[0]}" == '{build}/'* ]]; then cmd=("${RUN_ENV[@]}" "${cmd[@]}"); fi
+      run_step "$name" "$limit" "${cmd[@]}"
+      rec_step "$name" bench bench
+    fi
+    rec_list command "${cmd[@]}"
+    rec_list keep "${keeps[@]}"
+    rec rows "$rows"
+    rec when "$when"
+  done
+fi
+
+finish
