@@ -29,6 +29,8 @@
 #include <thread>
 #include <vector>
 
+#include <unistd.h>
+
 #include <torch/torch.h>
 
 #include "bench_args.h"

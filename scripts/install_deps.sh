@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
 # Installs every Debian package FlexMap C++ needs, as listed in third_party/debian_packages.txt
 # (one package per line; '#' starts a comment; versions and purposes: third_party/README.md).
+# FLEXMAP_PACKAGE_LIST names another list, relative to the repository (the build matrix's roots:
+# third_party/debian_packages_<root>.txt, scripts/matrix.sh).
 # Idempotent: packages that are already installed are left alone, and apt-get update runs only
 # when something is missing.
 set -euo pipefail
 
-list="$(dirname "$0")/../third_party/debian_packages.txt"
+cd "$(dirname "$0")/.."
+list=${FLEXMAP_PACKAGE_LIST:-third_party/debian_packages.txt}
 if [ ! -f "$list" ]; then
   echo "install_deps: package list $list not found" >&2
   exit 1

@@ -24,8 +24,9 @@ build_dir=${FLEXMAP_BUILD_DIR:-build}
 # Passive OpenMP waiting and one OpenBLAS thread per test are test properties (tests/CMakeLists.txt).
 cd "$build_dir"
 case "$mode" in
-  default|--sanitize) ctest --output-on-failure --parallel "${FLEXMAP_JOBS:-2}" -LE slow ;;
+  # "device" entries repeat the [device] cases as one run per binary, for scripts/gpu_check.sh.
+  default|--sanitize) ctest --output-on-failure --parallel "${FLEXMAP_JOBS:-2}" -LE 'slow|device' ;;
   --slow)  ctest --output-on-failure -L slow ;;
-  --all)   ctest --output-on-failure --parallel "${FLEXMAP_JOBS:-2}" ;;
+  --all)   ctest --output-on-failure --parallel "${FLEXMAP_JOBS:-2}" -LE device ;;
   *) echo "usage: scripts/test.sh [--slow|--all|--sanitize]" >&2; exit 2 ;;
 esac

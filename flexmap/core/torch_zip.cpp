@@ -3,6 +3,7 @@
 #include <cstring>
 #include <fstream>
 
+#include <c10/util/strides.h>
 #include <caffe2/serialize/inline_container.h>
 #include <torch/torch.h>
 

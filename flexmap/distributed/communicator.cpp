@@ -17,8 +17,12 @@
 #include <c10/cuda/CUDAGuard.h>
 #include <torch/csrc/distributed/c10d/ProcessGroupNCCL.hpp>
 #endif
+// The process-group types (Work, AllreduceOptions, ReduceOp, ...) from their own headers, not
+// through a backend's: a libtorch without the gloo headers (some wheels) still compiles this file.
 #include <torch/csrc/distributed/c10d/PrefixStore.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
+#include <torch/csrc/distributed/c10d/Types.hpp>
+#include <torch/csrc/distributed/c10d/Work.hpp>
 
 #include <cstdio>
 #include <cstdlib>
@@ -120,7 +124,8 @@ std::shared_ptr<Communicator> Communicator::connect(const DistEnv& env, const Di
     so.port = static_cast<uint16_t>(env.master_port);
     so.timeout = to_ms(options.init_timeout_s());
     so.isServer = !env.agent_store && env.rank == 0;
-    so.numWorkers = env.agent_store ? c10::nullopt : c10::optional<size_t>(static_cast<size_t>(env.world_size));
+    // numWorkers stays unset (the store does not count) with an agent store.
+    if (!env.agent_store) so.numWorkers = static_cast<size_t>(env.world_size);
     so.waitWorkers = !env.agent_store;
     auto tcp = c10::make_intrusive<c10d::TCPStore>(env.master_addr, so);
     c10::intrusive_ptr<c10d::Store> store = tcp;

@@ -3,8 +3,6 @@
 // file of the chain damaged per variant (truncations, bit flips, cuts, repeated runs, replaced
 // structural characters, extreme numbers). Each ends in options or in a flexmap::Error (exit 2)
 // naming a config file (the one that set the damaged key): no crash, no other exception.
-#include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -14,6 +12,7 @@
 
 #include "flexmap/app/experiment_config.h"
 #include "flexmap/core/error.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using namespace flexmap;

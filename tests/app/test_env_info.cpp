@@ -1,7 +1,6 @@
-#include <catch2/catch.hpp>
-
 #include "flexmap/app/env_info.h"
 #include "flexmap/core/threading/blas.h"
+#include "support/catch.h"
 
 TEST_CASE("the BLAS behind libtorch is found and is not the reference one", "[core][env]") {
   const auto blas = flexmap::threading::detect_blas();

@@ -1,9 +1,8 @@
-#include <catch2/catch.hpp>
-
 #include <fstream>
 #include "flexmap/app/experiment_config.h"
 #include "flexmap/core/config_reader.h"
 
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using flexmap::load_experiment_config;

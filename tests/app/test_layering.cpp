@@ -1,8 +1,6 @@
 // The one-way layers of docs/design.md section 5, checked on the source tree: a file under
 // flexmap/<area>/ includes only its own area and the areas before it in the order. Also: no code
 // outside the synthetic world (and its tests) names the synthetic dataset class.
-#include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -10,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 namespace fs = std::filesystem;

@@ -1,14 +1,13 @@
 // Every YAML file under configs/ must load and validate, so a broken shipped config fails CI.
 // Top-level files are whole experiments; files under configs/_base_/ are fragments, validated with
 // a run name supplied (the one required key a fragment does not set).
-#include <catch2/catch.hpp>
-
 #include <filesystem>
 
 #include "flexmap/app/experiment_config.h"
 #include "flexmap/core/error.h"
 #include "flexmap/model/vggt/aggregator_options.h"
 #include "flexmap/train/trainer.h"
+#include "support/catch.h"
 
 namespace fs = std::filesystem;
 

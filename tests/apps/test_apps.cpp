@@ -1,6 +1,4 @@
 // The apps as a user runs them: exit codes, the one-line error, the resolved config in the work dir.
-#include <catch2/catch.hpp>
-
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -13,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 namespace {

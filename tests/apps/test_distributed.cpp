@@ -2,8 +2,6 @@
 // loopback: 2 ranks end where one process ends (the all-reduce overlapped with backward or after it), resume across
 // world sizes, 2-rank evaluation equals 1-rank, a killed or hung rank ends the run with the collective's error, SIGTERM
 // stops every rank at the same step, and torchrun launches flexmap_train (when python3 has torch).
-#include <catch2/catch.hpp>
-
 #include <signal.h>
 
 #include <cmath>
@@ -16,6 +14,7 @@
 
 #include "flexmap/core/state_dict.h"
 #include "flexmap/distributed/store_server.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 #include "support/processes.h"
 

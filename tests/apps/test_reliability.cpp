@@ -2,8 +2,6 @@
 // a run with a checkpoint at the next step boundary, SIGKILL at random moments (also while a
 // checkpoint is written) with --resume reaching the uninterrupted run's parameters, and a full
 // disk (a file-size limit) leaving the previous checkpoint intact.
-#include <catch2/catch.hpp>
-
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -16,6 +14,7 @@
 #include <string>
 #include <thread>
 
+#include "support/catch.h"
 #include "support/fixtures.h"
 #include "support/processes.h"
 

@@ -1,11 +1,10 @@
-#include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "flexmap/core/atomic_file.h"
 #include "flexmap/core/error.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 namespace fs = std::filesystem;

@@ -1,7 +1,6 @@
-#include <catch2/catch.hpp>
-
 #include "flexmap/core/command_line.h"
 #include "flexmap/core/error.h"
+#include "support/catch.h"
 
 using flexmap::AppSpec;
 using flexmap::CommandLine;

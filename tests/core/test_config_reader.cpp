@@ -1,9 +1,8 @@
-#include <catch2/catch.hpp>
-
 #include <torch/arg.h>
 
 #include "flexmap/core/config_reader.h"
 #include "flexmap/core/error.h"
+#include "support/catch.h"
 
 using flexmap::config::ConfigTree;
 using flexmap::config::read_options;

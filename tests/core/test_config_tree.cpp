@@ -1,9 +1,8 @@
-#include <catch2/catch.hpp>
-
 #include <fstream>
 
 #include "flexmap/core/config_tree.h"
 #include "flexmap/core/error.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using flexmap::config::ConfigTree;

@@ -1,6 +1,5 @@
-#include <catch2/catch.hpp>
-
 #include "flexmap/core/error.h"
+#include "support/catch.h"
 
 using flexmap::ErrorKind;
 

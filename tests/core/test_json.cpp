@@ -1,5 +1,3 @@
-#include <catch2/catch.hpp>
-
 #include <charconv>
 #include <cstdlib>
 #include <cstring>
@@ -10,6 +8,7 @@
 #include "flexmap/core/json/json_cursor.h"
 #include "flexmap/core/json/json_number.h"
 #include "flexmap/core/json/json_stream.h"
+#include "support/catch.h"
 
 using namespace flexmap::json;
 

@@ -2,8 +2,6 @@
 // state dict; a pickle that names os.system or builtins.eval is refused with the name, in the
 // GLOBAL (protocol 2) and the STACK_GLOBAL (protocol 4) spelling, and so is one inside a
 // torch.save zip.
-#include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <string>
 
@@ -14,6 +12,7 @@
 #include "flexmap/core/pickle_reader.h"
 #include "flexmap/core/state_dict.h"
 #include "flexmap/core/torch_zip.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using namespace flexmap;

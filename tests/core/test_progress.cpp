@@ -1,6 +1,5 @@
-#include <catch2/catch.hpp>
-
 #include "flexmap/core/progress.h"
+#include "support/catch.h"
 
 using flexmap::Progress;
 using flexmap::ProgressOptions;

@@ -2,11 +2,11 @@
 #include <fstream>
 
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
 #include "flexmap/core/error.h"
 #include "flexmap/core/safetensors.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using flexmap::NamedTensors;

@@ -1,10 +1,10 @@
 #include <fstream>
 
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include "flexmap/core/error.h"
 #include "flexmap/core/state_dict.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using flexmap::NamedTensors;

@@ -2,8 +2,6 @@
 // bit-flipped, length-corrupted and spliced variants of a torch.save zip and of a safetensors
 // file. Each ends in tensors or in a flexmap::Error naming the file: no crash, no other
 // exception, no absurd allocation (the sanitizer run covers these tests).
-#include <catch2/catch.hpp>
-
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -16,6 +14,7 @@
 #include "flexmap/core/error.h"
 #include "flexmap/core/safetensors.h"
 #include "flexmap/core/state_dict.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 #include "support/mutation.h"
 

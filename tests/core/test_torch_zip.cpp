@@ -1,11 +1,11 @@
 #include <fstream>
 
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include "flexmap/core/error.h"
 #include "flexmap/core/state_dict.h"
 #include "flexmap/core/torch_zip.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using flexmap::NamedTensors;

@@ -1,7 +1,5 @@
 // One run per work dir: a second lock on a held folder fails naming the holder; a lock file left by
 // a dead process is taken over; an ended run frees the folder.
-#include <catch2/catch.hpp>
-
 #include <unistd.h>
 
 #include <filesystem>
@@ -9,6 +7,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/core/work_dir_lock.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using namespace flexmap;

@@ -5,12 +5,12 @@
 #include <cstdint>
 #include <vector>
 
-#include <catch2/catch.hpp>
 #include <opencv2/core.hpp>
 
 #include "flexmap/data/dataset.h"
 #include "flexmap/geometry/gt_pipeline.h"
 #include "nuscenes_test_support.h"
+#include "support/catch.h"
 
 namespace flexmap::testing {
 

@@ -8,12 +8,11 @@
 #include <string>
 #include <vector>
 
-#include <catch2/catch.hpp>
-
 #include "flexmap/core/error.h"
 #include "flexmap/data/av2/arrow_format.h"
 #include "flexmap/data/av2/arrow_reader.h"
 #include "flexmap/data/av2/arrow_writer.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using namespace flexmap;

@@ -5,7 +5,6 @@
 #include <filesystem>
 #include <map>
 
-#include <catch2/catch.hpp>
 #include <opencv2/core.hpp>
 
 #include "av2_test_support.h"
@@ -16,6 +15,7 @@
 #include "flexmap/data/dataset_factory.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
 #include "gt_agreement.h"
+#include "support/catch.h"
 
 using namespace flexmap;
 using namespace flexmap::data;

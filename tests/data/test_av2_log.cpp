@@ -6,7 +6,6 @@
 #include <set>
 
 #include <Eigen/Geometry>
-#include <catch2/catch.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "flexmap/core/error.h"
@@ -17,6 +16,7 @@
 #include "flexmap/data/av2/map_archive.h"
 #include "flexmap/data/synthetic/sample_drawing.h"
 #include "flexmap/geometry/gt_pipeline.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using namespace flexmap;

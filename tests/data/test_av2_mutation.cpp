@@ -6,8 +6,6 @@
 #include <filesystem>
 #include <random>
 
-#include <catch2/catch.hpp>
-
 #include "av2_test_support.h"
 #include "flexmap/core/error.h"
 #include "flexmap/data/av2/arrow_reader.h"
@@ -15,6 +13,7 @@
 #include "flexmap/data/av2/av2_map_gt.h"
 #include "flexmap/data/av2/log_reader.h"
 #include "flexmap/data/av2/map_archive.h"
+#include "support/catch.h"
 #include "support/mutation.h"
 
 using namespace flexmap;

@@ -1,11 +1,10 @@
-#include <catch2/catch.hpp>
-
 #include <cmath>
 #include <map>
 #include <set>
 
 #include "flexmap/core/error.h"
 #include "flexmap/data/batch_sampler.h"
+#include "support/catch.h"
 
 using namespace flexmap::data;
 

@@ -1,6 +1,5 @@
-#include <catch2/catch.hpp>
-
 #include "flexmap/data/synthetic/ground_texture.h"
+#include "support/catch.h"
 
 using namespace flexmap::data::synthetic;
 

@@ -1,14 +1,13 @@
 // The GT cache file: round trip, stamps, and a seeded mutation test (truncations, bit flips,
 // corrupted counts): every variant is read back as a valid cache or refused with a reason —
 // no crash, no read out of bounds (the sanitizer run covers this test), no absurd allocation.
-#include <catch2/catch.hpp>
-
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
 
 #include "flexmap/data/gt_cache.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using namespace flexmap;

@@ -1,6 +1,4 @@
 // Images from dataset files: the reduced decode, the resize policy and its errors.
-#include <catch2/catch.hpp>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +8,7 @@
 
 #include "flexmap/data/image_loader.h"
 #include "flexmap/geometry/camera.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using namespace flexmap;

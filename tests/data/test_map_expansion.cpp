@@ -1,8 +1,6 @@
 // The map expansion reader: MapTR's three classes (dividers from road_divider and lane_divider,
 // crossings from ped_crossing, road surfaces from road_segment and lane; not drivable_area or
 // road_block), polygon holes, version >= 1.3, the missing-file and bad-reference errors, the query.
-#include <catch2/catch.hpp>
-
 #include <filesystem>
 
 #include "flexmap/core/error.h"
@@ -10,6 +8,7 @@
 #include "flexmap/data/synthetic/nuscenes_writer.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
 #include "nuscenes_test_support.h"
+#include "support/catch.h"
 
 using namespace flexmap;
 using namespace flexmap::data::nuscenes;

@@ -1,8 +1,6 @@
 // The nuScenes reader on the synthetic world written in nuScenes format: poses, intrinsics,
 // images and GT equal the generator's; the LIDAR_TOP reference frame; the per-camera ego pose;
 // the GT cache's reuse and rebuild.
-#include <catch2/catch.hpp>
-
 #include <filesystem>
 
 #include <opencv2/core.hpp>
@@ -13,6 +11,7 @@
 #include "flexmap/data/synthetic/synthetic_dataset.h"
 #include "gt_agreement.h"
 #include "nuscenes_test_support.h"
+#include "support/catch.h"
 
 using namespace flexmap;
 using namespace flexmap::data;

@@ -1,13 +1,12 @@
 // The split index: scenes in chain order, every problem collected (a sample without a configured
 // channel, a broken prev / next chain, a split-list scene the tables lack), split lists.
-#include <catch2/catch.hpp>
-
 #include <filesystem>
 
 #include "flexmap/core/error.h"
 #include "flexmap/data/nuscenes/nuscenes_dataset.h"
 #include "flexmap/data/nuscenes/nuscenes_index.h"
 #include "nuscenes_test_support.h"
+#include "support/catch.h"
 
 using namespace flexmap;
 using namespace flexmap::data::nuscenes;

@@ -2,8 +2,6 @@
 // bit-flipped, cut, repeated and number-corrupted variants of the tables and of a map expansion
 // file. Each variant ends in success or in a flexmap::Error that names the file: no crash, no
 // hang, no other exception (the sanitizer run covers this test).
-#include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -16,6 +14,7 @@
 #include "flexmap/data/nuscenes/tables.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
 #include "nuscenes_test_support.h"
+#include "support/catch.h"
 #include "support/mutation.h"
 
 using namespace flexmap;

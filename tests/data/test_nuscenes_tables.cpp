@@ -1,13 +1,12 @@
 // The nuScenes table reader: tokens, streaming records, the tables kept, and its errors (missing
 // table, truncated JSON with file and position, wrong field types, duplicate tokens).
-#include <catch2/catch.hpp>
-
 #include <filesystem>
 
 #include "flexmap/core/error.h"
 #include "flexmap/data/nuscenes/table_reader.h"
 #include "flexmap/data/nuscenes/tables.h"
 #include "nuscenes_test_support.h"
+#include "support/catch.h"
 
 using namespace flexmap;
 using namespace flexmap::data::nuscenes;

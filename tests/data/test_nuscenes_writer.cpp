@@ -1,5 +1,3 @@
-#include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -12,6 +10,7 @@
 #include "flexmap/data/synthetic/nuscenes_writer.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
 #include "flexmap/geometry/gt_pipeline.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 #include "synthetic_test_support.h"
 
@@ -97,7 +96,8 @@ TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion an
     REQUIRE(poses.count(sd["ego_pose_token"]) == 1);
     REQUIRE(calibs.count(sd["calibrated_sensor_token"]) == 1);
     CHECK(sd["is_key_frame"] == true);
-    const auto& channel = sensors.at(calibs.at(sd["calibrated_sensor_token"])["sensor_token"])["channel"];
+    const auto channel =
+        sensors.at(calibs.at(sd["calibrated_sensor_token"])["sensor_token"])["channel"].get<std::string>();
     if (channel == "LIDAR_TOP") {
       // A .pcd.bin of 21 x 21 ground points, 5 float32 each; the ground is 1.84 m below the LiDAR.
       const auto path = fs::path(root) / sd["filename"].get<std::string>();
@@ -117,7 +117,7 @@ TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion an
     }
     CHECK(sd["width"] == 196);
     CHECK(sd["height"] == 112);
-    CHECK(sd["filename"].get<std::string>().rfind("samples/" + channel.get<std::string>() + "/", 0) == 0);
+    CHECK(sd["filename"].get<std::string>().rfind("samples/" + channel + "/", 0) == 0);
     if (sd["timestamp"] == fly.timestamp) {
       cv::Mat img = cv::imread((fs::path(root) / sd["filename"].get<std::string>()).string(), cv::IMREAD_COLOR);
       REQUIRE(!img.empty());

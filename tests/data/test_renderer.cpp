@@ -1,9 +1,8 @@
-#include <catch2/catch.hpp>
-
 #include <opencv2/core.hpp>
 
 #include "flexmap/data/synthetic/renderer.h"
 #include "flexmap/data/synthetic/rigs.h"
+#include "support/catch.h"
 
 using namespace flexmap::data;
 using namespace flexmap::data::synthetic;

@@ -1,10 +1,9 @@
-#include <catch2/catch.hpp>
-
 #include <cmath>
 
 #include "flexmap/core/error.h"
 #include "flexmap/data/synthetic/rigs.h"
 #include "flexmap/geometry/view_frame.h"
+#include "support/catch.h"
 
 using namespace flexmap::data;
 using namespace flexmap::data::synthetic;

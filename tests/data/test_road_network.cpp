@@ -1,7 +1,6 @@
-#include <catch2/catch.hpp>
-
 #include "flexmap/data/synthetic/road_network.h"
 #include "flexmap/geometry/polyline.h"
+#include "support/catch.h"
 #include "synthetic_test_support.h"
 
 using namespace flexmap::data;

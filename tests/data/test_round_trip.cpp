@@ -1,11 +1,10 @@
 // World -> images -> GT: the view-frame targets of the GT pipeline, projected back through the
 // camera, land on the painted pixels of the rendered images.
-#include <catch2/catch.hpp>
-
 #include <cmath>
 
 #include "flexmap/data/synthetic/synthetic_dataset.h"
 #include "flexmap/geometry/view_frame.h"
+#include "support/catch.h"
 #include "synthetic_test_support.h"
 
 using namespace flexmap::data;

@@ -1,6 +1,5 @@
-#include <catch2/catch.hpp>
-
 #include "flexmap/data/synthetic/sample_drawing.h"
+#include "support/catch.h"
 #include "synthetic_test_support.h"
 
 using namespace flexmap::data;

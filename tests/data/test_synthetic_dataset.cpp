@@ -1,11 +1,10 @@
-#include <catch2/catch.hpp>
-
 #include <chrono>
 
 #include <opencv2/core.hpp>
 
 #include "flexmap/core/error.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
+#include "support/catch.h"
 #include "synthetic_test_support.h"
 
 using namespace flexmap::data;

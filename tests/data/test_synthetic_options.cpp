@@ -1,10 +1,9 @@
-#include <catch2/catch.hpp>
-
 #include "flexmap/app/experiment_config.h"
 #include "flexmap/core/config_reader.h"
 #include "flexmap/core/config_tree.h"
 #include "flexmap/core/error.h"
 #include "flexmap/data/data_options.h"
+#include "support/catch.h"
 
 using namespace flexmap;
 

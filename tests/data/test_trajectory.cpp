@@ -1,8 +1,7 @@
-#include <catch2/catch.hpp>
-
 #include <cmath>
 
 #include "flexmap/data/synthetic/trajectory.h"
+#include "support/catch.h"
 
 using namespace flexmap::data;
 using namespace flexmap::data::synthetic;

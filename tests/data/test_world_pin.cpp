@@ -2,8 +2,6 @@
 // of every file the nuScenes writer writes for a small world. Refactors of the world's code (road
 // network, ground texture, renderer, writer) must keep these hashes; a deliberate change of the
 // world updates them and says so in its commit.
-#include <catch2/catch.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -16,6 +14,7 @@
 #include "flexmap/app/experiment_config.h"
 #include "flexmap/data/synthetic/nuscenes_writer.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 #include "synthetic_test_support.h"
 

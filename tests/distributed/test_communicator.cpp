@@ -1,11 +1,10 @@
-#include <catch2/catch.hpp>
-
 #include <atomic>
 #include <chrono>
 #include <string>
 
 #include "dist_test_support.h"
 #include "flexmap/core/error.h"
+#include "support/catch.h"
 
 using namespace flexmap;
 using flexmap::testing::run_ranks;

@@ -1,10 +1,9 @@
-#include <catch2/catch.hpp>
-
 #include <map>
 #include <string>
 
 #include "flexmap/core/error.h"
 #include "flexmap/distributed/environment.h"
+#include "support/catch.h"
 
 using namespace flexmap::dist;
 

@@ -1,7 +1,6 @@
-#include <catch2/catch.hpp>
-
 #include "dist_test_support.h"
 #include "flexmap/distributed/gradient_buckets.h"
+#include "support/catch.h"
 
 using namespace flexmap;
 

@@ -1,11 +1,10 @@
-#include <catch2/catch.hpp>
-
 #include <chrono>
 #include <string>
 #include <vector>
 
 #include "flexmap/core/error.h"
 #include "flexmap/distributed/launcher.h"
+#include "support/catch.h"
 
 using namespace flexmap::dist;
 

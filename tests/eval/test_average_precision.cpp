@@ -1,6 +1,5 @@
-#include <catch2/catch.hpp>
-
 #include "flexmap/eval/average_precision.h"
+#include "support/catch.h"
 
 using namespace flexmap::eval;
 

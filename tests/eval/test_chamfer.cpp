@@ -1,10 +1,9 @@
-#include <catch2/catch.hpp>
-
 #include <cmath>
 #include <random>
 
 #include "eval/eval_test_utils.h"
 #include "flexmap/eval/chamfer.h"
+#include "support/catch.h"
 
 using namespace flexmap;
 using namespace flexmap::eval;

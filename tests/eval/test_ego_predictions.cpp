@@ -1,11 +1,10 @@
-#include <catch2/catch.hpp>
-
 #include "eval/eval_test_utils.h"
 #include "flexmap/core/error.h"
 #include "flexmap/eval/ego_predictions.h"
 #include "flexmap/eval/evaluator.h"
 #include "flexmap/geometry/gt_pipeline.h"
 #include "geometry/test_cameras.h"
+#include "support/catch.h"
 
 using namespace flexmap;
 using namespace flexmap::eval;

@@ -1,10 +1,9 @@
-#include <catch2/catch.hpp>
-
 #include <random>
 
 #include "eval/eval_test_utils.h"
 #include "flexmap/core/error.h"
 #include "flexmap/eval/evaluator.h"
+#include "support/catch.h"
 
 using namespace flexmap;
 using namespace flexmap::eval;

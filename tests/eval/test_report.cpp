@@ -1,10 +1,9 @@
-#include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "flexmap/eval/report.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using namespace flexmap;

@@ -1,11 +1,10 @@
-#include <catch2/catch.hpp>
-
 #include <fstream>
 
 #include "eval/eval_test_utils.h"
 #include "flexmap/core/error.h"
 #include "flexmap/eval/result_file.h"
 #include "geometry/test_cameras.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using namespace flexmap;

@@ -1,8 +1,6 @@
 // The streaming result-file reader and writer (docs/evaluation.md, "Result files at scale"):
 // round trips bit for bit on any thread count and block size, files of the previous writer, key
 // order, and problems reported in file order while chunks are parsed in parallel.
-#include <catch2/catch.hpp>
-
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -11,6 +9,7 @@
 #include "flexmap/core/error.h"
 #include "flexmap/eval/evaluator.h"
 #include "flexmap/eval/result_file.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using namespace flexmap;

@@ -3,13 +3,12 @@
 // small valid file. Each one either parses or gives a flexmap::Error (kInput) naming the file; none
 // crashes, hangs or throws anything else (run under FLEXMAP_SANITIZE=address too). Syntax verdicts
 // agree with nlohmann's parser: a variant nlohmann accepts as JSON is never called malformed.
-#include <catch2/catch.hpp>
-
 #include <random>
 
 #include "eval/eval_test_utils.h"
 #include "flexmap/core/error.h"
 #include "flexmap/eval/result_file.h"
+#include "support/catch.h"
 
 using namespace flexmap;
 using namespace flexmap::eval;

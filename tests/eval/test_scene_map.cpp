@@ -1,12 +1,11 @@
 // Scene-level mIoU over scene maps (flexmap/eval/scene_map.h).
-#include <catch2/catch.hpp>
-
 #include <cmath>
 #include <thread>
 
 #include "eval/eval_test_utils.h"
 #include "flexmap/eval/scene_map.h"
 #include "geometry/test_cameras.h"
+#include "support/catch.h"
 
 using namespace flexmap;
 using namespace flexmap::eval;

@@ -1,7 +1,5 @@
 // evaluate_file (predictions streamed through the matching), stream_result_file and
 // read_result_meta against the in-memory evaluation and reader.
-#include <catch2/catch.hpp>
-
 #include <atomic>
 #include <cmath>
 #include <fstream>
@@ -14,6 +12,7 @@
 
 #include "eval/eval_test_utils.h"
 #include "flexmap/eval/evaluator.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using namespace flexmap;

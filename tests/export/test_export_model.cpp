@@ -1,5 +1,3 @@
-#include <catch2/catch.hpp>
-
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -8,6 +6,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/export/export_model.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 #include "train/train_test_support.h"
 

@@ -1,9 +1,8 @@
 #include <cmath>
 
-#include <catch2/catch.hpp>
-
 #include "flexmap/core/error.h"
 #include "flexmap/geometry/camera.h"
+#include "support/catch.h"
 #include "test_cameras.h"
 
 using namespace flexmap::geometry;

@@ -1,9 +1,8 @@
 #include <thread>
 
-#include <catch2/catch.hpp>
-
 #include "flexmap/core/error.h"
 #include "flexmap/geometry/geos_context.h"
+#include "support/catch.h"
 
 using namespace flexmap::geometry;
 

@@ -1,11 +1,10 @@
 #include <cmath>
 #include <thread>
 
-#include <catch2/catch.hpp>
-
 #include "flexmap/core/error.h"
 #include "flexmap/geometry/gt_pipeline.h"
 #include "flexmap/geometry/view_frame.h"
+#include "support/catch.h"
 #include "test_cameras.h"
 
 using namespace flexmap::geometry;

@@ -1,10 +1,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include <catch2/catch.hpp>
-
 #include "flexmap/core/error.h"
 #include "flexmap/geometry/map_elements.h"
+#include "support/catch.h"
 
 using namespace flexmap::geometry;
 

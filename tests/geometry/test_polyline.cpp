@@ -1,9 +1,8 @@
 #include <cmath>
 
-#include <catch2/catch.hpp>
-
 #include "flexmap/core/error.h"
 #include "flexmap/geometry/polyline.h"
+#include "support/catch.h"
 
 using namespace flexmap::geometry;
 

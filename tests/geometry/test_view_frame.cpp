@@ -1,10 +1,9 @@
 #include <cmath>
 #include <random>
 
-#include <catch2/catch.hpp>
-
 #include "flexmap/core/error.h"
 #include "flexmap/geometry/view_frame.h"
+#include "support/catch.h"
 #include "test_cameras.h"
 
 using namespace flexmap::geometry;

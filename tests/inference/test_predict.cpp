@@ -1,7 +1,6 @@
-#include <catch2/catch.hpp>
-
 #include "flexmap/data/dataset_factory.h"
 #include "flexmap/inference/predict.h"
+#include "support/catch.h"
 #include "train/train_test_support.h"
 
 using namespace flexmap;

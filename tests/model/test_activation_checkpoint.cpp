@@ -1,10 +1,10 @@
 #include <set>
 
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include "flexmap/model/vggt/activation_checkpoint.h"
 #include "flexmap/model/vggt/aggregator.h"
+#include "support/catch.h"
 #include "vggt_fixture.h"
 
 using namespace flexmap::model::vggt;

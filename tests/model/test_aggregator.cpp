@@ -1,9 +1,9 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include "flexmap/core/error.h"
 #include "flexmap/core/state_dict.h"
 #include "flexmap/model/vggt/aggregator.h"
+#include "support/catch.h"
 #include "vggt_fixture.h"
 
 using namespace flexmap::model::vggt;

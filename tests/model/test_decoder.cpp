@@ -1,5 +1,4 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <set>
@@ -7,6 +6,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/model/decoder.h"
+#include "support/catch.h"
 
 using namespace flexmap::model;
 

@@ -1,5 +1,4 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <tuple>
@@ -7,6 +6,7 @@
 #include "flexmap/core/error.h"
 #include "flexmap/model/decoder_layer.h"
 #include "flexmap/model/deformable_attention.h"
+#include "support/catch.h"
 
 using namespace flexmap::model;
 

@@ -1,11 +1,11 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <vector>
 
 #include "flexmap/core/error.h"
 #include "flexmap/model/deformable_attention.h"
+#include "support/catch.h"
 
 using flexmap::model::deformable_attention;
 

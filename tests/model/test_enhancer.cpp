@@ -1,11 +1,11 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include <utility>
 #include <vector>
 
 #include "flexmap/core/error.h"
 #include "flexmap/model/enhancer.h"
+#include "support/catch.h"
 
 using namespace flexmap::model;
 

@@ -1,11 +1,11 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include <set>
 
 #include "flexmap/app/experiment_config.h"
 #include "flexmap/core/error.h"
 #include "flexmap/model/flexmap.h"
+#include "support/catch.h"
 #include "vggt_fixture.h"
 
 using namespace flexmap::model;

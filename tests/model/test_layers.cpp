@@ -1,7 +1,7 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include "flexmap/model/vggt/layers.h"
+#include "support/catch.h"
 
 using namespace flexmap::model::vggt;
 

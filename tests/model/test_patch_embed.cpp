@@ -1,8 +1,8 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include "flexmap/core/error.h"
 #include "flexmap/model/vggt/patch_embed.h"
+#include "support/catch.h"
 
 using namespace flexmap::model::vggt;
 
@@ -36,7 +36,7 @@ TEST_CASE("patch embed: pos_embed kept for the square training grid, resized bic
   REQUIRE(resized.sizes() == torch::IntArrayRef({1, 16, 32}));
   CHECK(torch::equal(resized.narrow(1, 0, 1), pe->pos_embed.narrow(1, 0, 1)));  // cls slot untouched
   const auto grid = pe->pos_embed.narrow(1, 1, 16).reshape({1, 4, 4, 32}).permute({0, 3, 1, 2});
-  const auto expected = at::_upsample_bicubic2d_aa(grid, {3, 5}, false, c10::nullopt, c10::nullopt);
+  const auto expected = at::_upsample_bicubic2d_aa(grid, {3, 5}, false, /*scales_h=*/{}, /*scales_w=*/{});
   CHECK(torch::allclose(resized.narrow(1, 1, 15), expected.permute({0, 2, 3, 1}).reshape({1, 15, 32})));
 }
 

@@ -1,10 +1,10 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include <cmath>
 
 #include "flexmap/core/error.h"
 #include "flexmap/model/prediction_heads.h"
+#include "support/catch.h"
 
 using namespace flexmap::model;
 

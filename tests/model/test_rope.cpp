@@ -1,10 +1,10 @@
 #include <cmath>
 
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include "flexmap/core/error.h"
 #include "flexmap/model/vggt/rope.h"
+#include "support/catch.h"
 
 using namespace flexmap::model::vggt;
 

@@ -1,9 +1,9 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include "flexmap/core/error.h"
 #include "flexmap/core/threading/parallel_chunks.h"
 #include "flexmap/model/small_matmul.h"
+#include "support/catch.h"
 
 using namespace flexmap::model;
 

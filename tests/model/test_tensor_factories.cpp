@@ -5,8 +5,7 @@
 #include <fstream>
 #include <sstream>
 
-#include <catch2/catch.hpp>
-
+#include "support/catch.h"
 #include "support/factory_scan.h"
 #include "support/fixtures.h"
 

@@ -1,8 +1,8 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include "flexmap/core/error.h"
 #include "flexmap/model/window_partition.h"
+#include "support/catch.h"
 
 using namespace flexmap::model;
 

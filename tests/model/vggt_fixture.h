@@ -8,11 +8,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include <catch2/catch.hpp>
-
 #include "flexmap/core/state_dict.h"
 #include "flexmap/model/model_options.h"
 #include "flexmap/model/vggt/aggregator_options.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 namespace flexmap::testing {

@@ -10,9 +10,8 @@
 #include <random>
 #include <string>
 
-#include <catch2/catch.hpp>
-
 #include "flexmap/core/error.h"
+#include "support/catch.h"
 
 namespace flexmap::testing {
 

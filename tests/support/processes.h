@@ -1,8 +1,6 @@
 #pragma once
 // Child processes for the app tests: start a command through bash with its output in a log, wait
 // for it with a timeout, read files, follow a run's checkpoints (tests/apps).
-#include <catch2/catch.hpp>
-
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -15,6 +13,8 @@
 #include <string>
 #include <thread>
 #include <utility>
+
+#include "support/catch.h"
 
 namespace flexmap::testing {
 

@@ -14,3 +14,7 @@ flexmap_test(train TORCH
   test_training_loss.cpp
   test_device.cpp
 )
+# test_device.cpp says whether a CPU-only run is on a CUDA build of libtorch (no GPU present).
+if(C10_CUDA_LIBRARY)
+  target_compile_definitions(test_train PRIVATE FLEXMAP_WITH_CUDA=1)
+endif()

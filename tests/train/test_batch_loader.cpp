@@ -1,9 +1,8 @@
-#include <catch2/catch.hpp>
-
 #include "flexmap/core/error.h"
 #include "flexmap/data/dataset_factory.h"
 #include "flexmap/train/batch_loader.h"
 #include "flexmap/train/pv_seg_targets.h"
+#include "support/catch.h"
 #include "train_test_support.h"
 
 using namespace flexmap;

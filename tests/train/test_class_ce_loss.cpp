@@ -1,5 +1,4 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include <cmath>
 
@@ -7,6 +6,7 @@
 #include "flexmap/train/class_ce_loss.h"
 #include "flexmap/train/losses.h"
 #include "flexmap/train/targets.h"
+#include "support/catch.h"
 
 using flexmap::geometry::ViewElement;
 using namespace flexmap::train;

@@ -1,7 +1,5 @@
 // The loader, the dynamic batch sampler and prediction over a dataset that is not the synthetic
 // world: an in-memory one with scenes of 3, 17 and 41 frames (nuScenes scenes have 30 to 41).
-#include <catch2/catch.hpp>
-
 #include <map>
 #include <set>
 
@@ -9,6 +7,7 @@
 #include "flexmap/inference/predict.h"
 #include "flexmap/train/batch_loader.h"
 #include "memory_dataset.h"
+#include "support/catch.h"
 #include "train_test_support.h"
 
 using namespace flexmap;

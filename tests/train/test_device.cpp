@@ -5,11 +5,10 @@
 #include <cstdlib>
 #include <string>
 
-#include <catch2/catch.hpp>
-
 #include "flexmap/data/dataset_factory.h"
 #include "flexmap/inference/predict.h"
 #include "flexmap/train/trainer.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 #include "train_test_support.h"
 
@@ -17,9 +16,26 @@ using namespace flexmap;
 
 namespace {
 
+// The device of the [device] cases, said in the test's output: on the CPU, whether this libtorch
+// is a CUDA build (FLEXMAP_WITH_CUDA: TorchConfig found libc10_cuda) without a GPU; a GPU asked for
+// where there is none fails here with that message rather than deep inside libtorch.
 std::string test_device() {
   const char* env = std::getenv("FLEXMAP_TEST_DEVICE");
-  return env && *env ? env : "cpu";
+  const std::string device = env && *env ? env : "cpu";
+  const bool gpu = torch::cuda::is_available();
+  if (device == "cpu") {
+#if defined(FLEXMAP_WITH_CUDA)
+    WARN((gpu ? "a CUDA build of libtorch with " + std::to_string(torch::cuda::device_count()) +
+                    " GPU(s): the [device] cases run on the CPU (FLEXMAP_TEST_DEVICE=cuda runs them on the GPU)"
+              : std::string("a CUDA build of libtorch and no GPU is present (torch::cuda::is_available() is "
+                            "false): the [device] cases run on the CPU")));
+#else
+    WARN("a CPU build of libtorch: the [device] cases run on the CPU");
+#endif
+  } else if (torch::Device(device).is_cuda() && !gpu) {
+    FAIL("FLEXMAP_TEST_DEVICE=" << device << " but no GPU is present (torch::cuda::is_available() is false)");
+  }
+  return device;
 }
 
 // The small experiment without dropout (so that devices draw no different masks), on `device`.

@@ -1,5 +1,3 @@
-#include <catch2/catch.hpp>
-
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -8,6 +6,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/train/hungarian.h"
+#include "support/catch.h"
 
 using flexmap::train::assignment_cost;
 using flexmap::train::linear_sum_assignment;

@@ -1,5 +1,3 @@
-#include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 
@@ -7,6 +5,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/train/loss_curve.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 
 using namespace flexmap::train;

@@ -1,11 +1,11 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include <chrono>
 #include <cmath>
 
 #include "flexmap/core/error.h"
 #include "flexmap/train/losses.h"
+#include "support/catch.h"
 #include "view_elements.h"
 
 using flexmap::geometry::ViewElement;

@@ -1,10 +1,10 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include <cmath>
 
 #include "flexmap/core/error.h"
 #include "flexmap/train/lr_schedule.h"
+#include "support/catch.h"
 
 using namespace flexmap::train;
 

@@ -1,11 +1,11 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <set>
 
 #include "flexmap/core/error.h"
 #include "flexmap/train/matcher.h"
+#include "support/catch.h"
 #include "view_elements.h"
 
 using flexmap::geometry::ViewElement;

@@ -1,10 +1,10 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include <algorithm>
 
 #include "flexmap/core/error.h"
 #include "flexmap/train/optimizer.h"
+#include "support/catch.h"
 
 using namespace flexmap::train;
 

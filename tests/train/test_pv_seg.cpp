@@ -1,5 +1,4 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include <cmath>
 
@@ -9,6 +8,7 @@
 #include "flexmap/train/batch_loader.h"
 #include "flexmap/train/losses.h"
 #include "flexmap/train/pv_seg_targets.h"
+#include "support/catch.h"
 #include "train_test_support.h"
 
 using flexmap::geometry::CameraModel;

@@ -1,8 +1,8 @@
 #include <torch/torch.h>
-#include <catch2/catch.hpp>
 
 #include "flexmap/core/error.h"
 #include "flexmap/train/targets.h"
+#include "support/catch.h"
 
 using flexmap::geometry::ViewElement;
 using namespace flexmap::train;

@@ -1,5 +1,3 @@
-#include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -10,6 +8,7 @@
 #include "flexmap/train/checkpoint.h"
 #include "flexmap/train/train_hooks.h"
 #include "flexmap/train/trainer.h"
+#include "support/catch.h"
 #include "support/fixtures.h"
 #include "train_test_support.h"
 

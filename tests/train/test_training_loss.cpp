@@ -1,6 +1,5 @@
-#include <catch2/catch.hpp>
-
 #include "flexmap/train/training_loss.h"
+#include "support/catch.h"
 
 using flexmap::train::is_headline_term;
 
