@@ -1,7 +1,8 @@
 # One Catch2 binary per area (tests/<area>/*.cpp, one test file per library file). Every test case
 # is registered with CTest; cases tagged [slow] are left out of the default run and registered as
-# one `<binary>_slow` entry with the label "slow" (ctest -L slow runs them). --warn NoTests makes
-# a test name that matches nothing fail instead of passing silently.
+# one `<binary>_slow` entry with the label "slow" (ctest -L slow runs them). --warn NoTests (Catch2
+# 2; UnmatchedTestSpec in Catch2 3) makes a test name that matches nothing fail instead of passing
+# silently.
 # Catch2 3 where the system has it (Debian 13 and later: a compiled library), else Catch2 2 (Debian
 # 12: header-only). The sources are the same for both (tests/support/catch.h).
 find_package(Catch2 3 QUIET)
@@ -13,6 +14,12 @@ include(Catch)
 add_library(flexmap_catch2 INTERFACE)
 target_link_libraries(flexmap_catch2 INTERFACE Catch2::Catch2)
 target_compile_definitions(flexmap_catch2 INTERFACE FLEXMAP_CATCH2_MAJOR=${Catch2_VERSION_MAJOR})
+# The warning that fails a test spec matching no test case.
+if(Catch2_VERSION_MAJOR GREATER_EQUAL 3)
+  set(FLEXMAP_CATCH2_UNMATCHED UnmatchedTestSpec)
+else()
+  set(FLEXMAP_CATCH2_UNMATCHED NoTests)
+endif()
 
 # The OpenMP / OpenBLAS start-up settings (core/threading/runtime_env.h) as test properties: tests
 # run two at a time on two cores, so one BLAS thread each. Catch2 v2's catch_discover_tests cannot
@@ -33,18 +40,18 @@ function(flexmap_test area)
   target_compile_definitions(${target} PRIVATE FLEXMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   catch_discover_tests(${target}
     TEST_SPEC "~[slow]"
-    EXTRA_ARGS --warn NoTests
+    EXTRA_ARGS --warn ${FLEXMAP_CATCH2_UNMATCHED}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
     DISCOVERY_MODE PRE_TEST
     PROPERTIES ENVIRONMENT "${FLEXMAP_TEST_ENV}")
   # A binary without [slow] cases reports its slow entry as skipped, not passed.
-  add_test(NAME ${target}_slow COMMAND ${target} "[slow]" --warn NoTests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  add_test(NAME ${target}_slow COMMAND ${target} "[slow]" --warn ${FLEXMAP_CATCH2_UNMATCHED} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(${target}_slow PROPERTIES LABELS slow SKIP_REGULAR_EXPRESSION "No test cases matched"
                        ENVIRONMENT "${FLEXMAP_TEST_ENV}")
   # The binary's [device] cases as one entry labelled "device" (ctest -L device: scripts/gpu_check.sh
   # runs them with FLEXMAP_TEST_DEVICE=cuda). The default run leaves the label out: the same cases
   # already run one by one on the CPU there.
-  add_test(NAME ${target}_device COMMAND ${target} "[device]" --warn NoTests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  add_test(NAME ${target}_device COMMAND ${target} "[device]" --warn ${FLEXMAP_CATCH2_UNMATCHED} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(${target}_device PROPERTIES LABELS device SKIP_REGULAR_EXPRESSION "No test cases matched"
                        ENVIRONMENT "${FLEXMAP_TEST_ENV}")
 endfunction()

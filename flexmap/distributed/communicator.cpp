@@ -32,6 +32,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/core/first_line.h"
+#include "flexmap/distributed/tcp_store_options.h"
 
 namespace flexmap::dist {
 namespace {
@@ -120,7 +121,7 @@ std::shared_ptr<Communicator> Communicator::connect(const DistEnv& env, const Di
   auto group = std::make_unique<Group>();
   try {
     // Meeting: the launcher's agent store, or one hosted by rank 0 that waits for every rank.
-    c10d::TCPStoreOptions so;
+    c10d::TCPStoreOptions so = tcp_store_options();
     so.port = static_cast<uint16_t>(env.master_port);
     so.timeout = to_ms(options.init_timeout_s());
     so.isServer = !env.agent_store && env.rank == 0;

@@ -3,6 +3,7 @@
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
 #include "flexmap/core/error.h"
+#include "flexmap/distributed/tcp_store_options.h"
 
 namespace flexmap::dist {
 
@@ -11,7 +12,7 @@ struct StoreServer::Impl {
 };
 
 StoreServer::StoreServer(const std::string& host) : impl_(std::make_unique<Impl>()) {
-  c10d::TCPStoreOptions so;
+  c10d::TCPStoreOptions so = tcp_store_options();
   so.port = 0;  // the kernel picks a free one
   so.isServer = true;
   so.waitWorkers = false;

@@ -291,11 +291,12 @@ TEST_CASE("torchrun --no_python launches flexmap_train", "[apps][distributed]") 
   const std::string wd = flexmap::testing::temp_dir("dist_torchrun");
   // --redirects / --tee 1: Debian's torch 1.13 on Python 3.11 cannot parse their default "0"
   // (AttributeError in elastic/multiprocessing/api.py: Python 3.11 no longer iterates the
-  // IntFlag's zero member).
-  const auto r =
-      run(python + " -m torch.distributed.run --standalone --nproc_per_node 2 --redirects 1 --tee 1 " + "--log_dir " +
-              wd + "/torchrun_logs --no_python " + app("flexmap_train") + " " + train_args(wd, 5, kSmooth),
-          wd + ".log");
+  // IntFlag's zero member). USE_LIBUV=0: torchrun of 2.4 and later asks for the libuv store, which
+  // Debian's 2.6 and 2.14 are built without (DistStoreError); the classic store is the same protocol.
+  const auto r = run(
+      "env USE_LIBUV=0 " + python + " -m torch.distributed.run --standalone --nproc_per_node 2 --redirects 1 --tee 1 " +
+          "--log_dir " + wd + "/torchrun_logs --no_python " + app("flexmap_train") + " " + train_args(wd, 5, kSmooth),
+      wd + ".log");
   INFO(r.second);
   REQUIRE(r.first == 0);
   CHECK(compare_models(model_of(one, 5), model_of(wd, 5), 1e-6).largest <= 1e-6);

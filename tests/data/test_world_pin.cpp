@@ -2,6 +2,12 @@
 // of every file the nuScenes writer writes for a small world. Refactors of the world's code (road
 // network, ground texture, renderer, writer) must keep these hashes; a deliberate change of the
 // world updates them and says so in its commit.
+//
+// Two pins each. The content (tokens, timestamps, GT points to 1 um; the writer's tables, point
+// clouds and maps) holds on every platform of the build matrix. The pixels (rendered images, the
+// writer's JPEG bytes) come from OpenCV's resampling and the JPEG codec, which differ between
+// releases in the last bits: they are pinned on Debian 12's OpenCV 4.6, and reported (not checked)
+// elsewhere.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -10,6 +16,8 @@
 #include <iterator>
 #include <string>
 #include <vector>
+
+#include <opencv2/core/version.hpp>
 
 #include "flexmap/app/experiment_config.h"
 #include "flexmap/data/synthetic/nuscenes_writer.h"
@@ -32,26 +40,35 @@ struct Fnv {  // FNV-1a, 64 bit
   void value(int64_t v) { bytes(&v, sizeof v); }
 };
 
-// Images bit for bit; GT points to 1 um (the hash then holds across compilers' last-bit
-// differences in the arc-length resampling).
-uint64_t sample_hash(const SyntheticDataset& ds, int64_t index) {
-  Fnv f;
+// The pixel pins hold for this OpenCV release (Debian 12's).
+constexpr bool kPixelPinnedOpenCv = CV_VERSION_MAJOR == 4 && CV_VERSION_MINOR == 6;
+
+struct SampleHash {
+  uint64_t content, pixels;
+};
+
+// GT points to 1 um (the hash then holds across compilers' last-bit differences in the arc-length
+// resampling); images bit for bit.
+SampleHash sample_hash(const SyntheticDataset& ds, int64_t index) {
+  Fnv content, pixels;
   const auto s = ds.sample(index);
-  f.bytes(s.token.data(), s.token.size());
-  f.value(s.timestamp);
+  content.bytes(s.token.data(), s.token.size());
+  content.value(s.timestamp);
   for (const auto& v : s.views) {
-    f.bytes(v.name.data(), v.name.size());
+    content.bytes(v.name.data(), v.name.size());
     REQUIRE(v.image.isContinuous());
-    f.bytes(v.image.data, v.image.total() * v.image.elemSize());
+    content.value(v.image.rows);
+    content.value(v.image.cols);
+    pixels.bytes(v.image.data, v.image.total() * v.image.elemSize());
     for (const auto& e : v.gt) {
-      f.value(e.cls);
+      content.value(e.cls);
       for (const auto& p : e.points) {
-        f.value(std::llround(p.x() * 1e6));
-        f.value(std::llround(p.y() * 1e6));
+        content.value(std::llround(p.x() * 1e6));
+        content.value(std::llround(p.y() * 1e6));
       }
     }
   }
-  return f.h;
+  return {content.h, pixels.h};
 }
 
 }  // namespace
@@ -59,14 +76,18 @@ uint64_t sample_hash(const SyntheticDataset& ds, int64_t index) {
 TEST_CASE("the shipped smoke world is pinned: images and GT of four samples", "[data][synthetic][pin]") {
   const auto options = flexmap::load_experiment_config(flexmap::testing::project_dir() + "/configs/smoke.yaml").options;
   const SyntheticDataset train(options.data(), Split::kTrain), val(options.data(), Split::kVal);
-  const std::vector<uint64_t> got = {sample_hash(train, 0), sample_hash(train, 1), sample_hash(train, 977),
-                                     sample_hash(val, 5)};
-  const std::vector<uint64_t> want = {5862202223341584716ull, 4316186976570422822ull, 2375113289699060586ull,
-                                      14329453009899263371ull};
+  const std::vector<SampleHash> got = {sample_hash(train, 0), sample_hash(train, 1), sample_hash(train, 977),
+                                       sample_hash(val, 5)};
+  const std::vector<uint64_t> content = {4589196456043029664ull, 15786740196695839966ull, 13789444587904348536ull,
+                                         7385307244183935537ull};
+  const std::vector<uint64_t> pixels = {225832642261503913ull, 2787645857912343761ull, 7810382133657075383ull,
+                                        10008176853898795599ull};
   for (size_t i = 0; i < got.size(); ++i) {
-    INFO("sample " << i << ": hash " << got[i] << "ull");
-    CHECK(got[i] == want[i]);
+    INFO("sample " << i << ": content " << got[i].content << "ull, pixels " << got[i].pixels << "ull");
+    CHECK(got[i].content == content[i]);
+    if (kPixelPinnedOpenCv) CHECK(got[i].pixels == pixels[i]);
   }
+  if (!kPixelPinnedOpenCv) WARN("pixels not checked: they are pinned on OpenCV 4.6, this is " CV_VERSION);
 }
 
 TEST_CASE("the nuScenes writer's files are pinned for a small world", "[data][synthetic][pin]") {
@@ -83,16 +104,22 @@ TEST_CASE("the nuScenes writer's files are pinned for a small world", "[data][sy
     if (entry.is_regular_file()) files.push_back(fs::relative(entry.path(), root));
   }
   std::sort(files.begin(), files.end());
-  Fnv f;
+  Fnv content, pixels;  // every file's name and the non-image files' bytes; the JPEGs' bytes
+  int64_t jpegs = 0;
   for (const auto& rel : files) {
     const std::string name = rel.generic_string();
     std::ifstream in(fs::path(root) / rel, std::ios::binary);
-    const std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    f.bytes(name.data(), name.size());
-    f.bytes(content.data(), content.size());
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    content.bytes(name.data(), name.size());
+    const bool jpeg = rel.extension() == ".jpg";
+    jpegs += jpeg;
+    (jpeg ? pixels : content).bytes(bytes.data(), bytes.size());
   }
-  INFO(files.size() << " files, hash " << f.h << "ull");
+  INFO(files.size() << " files (" << jpegs << " JPEG), content " << content.h << "ull, pixels " << pixels.h << "ull");
   CHECK(files.size() == 53u);  // 1600 x 900 images and a LIDAR_TOP point cloud per sample since the reader landed
-  CHECK(f.h == 11339356226125277432ull);
+  CHECK(jpegs == 30);          // 5 samples x 6 cameras
+  CHECK(content.h == 13519282716279970472ull);
+  if (kPixelPinnedOpenCv) CHECK(pixels.h == 11462980250523126989ull);
+  if (!kPixelPinnedOpenCv) WARN("JPEG bytes not checked: they are pinned on OpenCV 4.6, this is " CV_VERSION);
   fs::remove_all(root);
 }
