@@ -232,7 +232,7 @@ TEST_CASE("a killed or hung rank ends the run with the collective's error and th
     const std::string args = train_args(run_dir, 1000, "--set train.max_iters=1000 --set dist.timeout_s=10");
     const pid_t r0 = spawn("env " + rank_env(0, store.port()) + app("flexmap_train") + " " + args, run_dir + ".0.log");
     const pid_t r1 = spawn("env " + rank_env(1, store.port()) + app("flexmap_train") + " " + args, run_dir + ".1.log");
-    REQUIRE(wait_for_step(run_dir, 2, 180));
+    REQUIRE(wait_for_step(run_dir, 2, 180, r0));
     const auto t0 = std::chrono::steady_clock::now();
     ::kill(r1, sig);
     const int code = wait_for(r0, 60);
@@ -260,7 +260,7 @@ TEST_CASE("SIGTERM to the launcher stops every rank at the same step with a chec
   const std::string wd = flexmap::testing::temp_dir("dist_sigterm");
   const pid_t launcher =
       spawn(app("flexmap_train") + " --nproc 2 " + train_args(wd, 1000, "--set train.max_iters=1000"), wd + ".log");
-  REQUIRE(wait_for_step(wd, 2, 180));
+  REQUIRE(wait_for_step(wd, 2, 180, launcher));
   ::kill(launcher, SIGTERM);
   const int code = wait_for(launcher, 60);
   const std::string log = read_text(wd + ".log");

@@ -46,7 +46,7 @@ TEST_CASE("one run per work dir, and SIGTERM or SIGINT end a run with a checkpoi
   const std::string wd = flexmap::testing::temp_dir("reliability_signals");
   const std::string run_dir = wd + "/run";
   const pid_t first = spawn(app("flexmap_train") + " " + train_args(run_dir, 1000), wd + "/first.log");
-  REQUIRE(wait_for_step(run_dir, 1, 120));
+  REQUIRE(wait_for_step(run_dir, 1, 120, first));
   // A second run on the same work dir stops at once, naming the first.
   const auto second = run(app("flexmap_train") + " " + train_args(run_dir, 1000), wd + "/second.log", 60);
   INFO(second.second);
@@ -72,7 +72,7 @@ TEST_CASE("one run per work dir, and SIGTERM or SIGINT end a run with a checkpoi
   CHECK(latest_step(run_dir) == stopped + 2);
   // SIGINT, as Ctrl-C sends it, works the same.
   const pid_t third = spawn(app("flexmap_train") + " " + train_args(run_dir, 1000) + " --resume", wd + "/third.log");
-  REQUIRE(wait_for_step(run_dir, stopped + 3, 120));
+  REQUIRE(wait_for_step(run_dir, stopped + 3, 120, third));
   ::kill(third, SIGINT);
   CHECK(wait_for(third, 60) == 128 + SIGINT);
   CHECK_THAT(read_text(wd + "/third.log"), Catch::Contains("stopped by SIGINT"));

@@ -67,10 +67,16 @@ inline int64_t latest_step(const std::string& wd) {
 }
 
 // Waits until the run in `wd` has written a checkpoint of at least `step`.
-inline bool wait_for_step(const std::string& wd, int64_t step, double seconds) {
+// Waits until `wd` holds a checkpoint at `step` or later; false after `seconds`, or at once when the
+// process `run` (which writes them) has ended first. `run` is not reaped: wait_for still sees it.
+inline bool wait_for_step(const std::string& wd, int64_t step, double seconds, pid_t run) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
   while (std::chrono::steady_clock::now() < end) {
     if (latest_step(wd) >= step) return true;
+    siginfo_t info{};
+    if (::waitid(P_PID, static_cast<id_t>(run), &info, WEXITED | WNOHANG | WNOWAIT) == 0 && info.si_pid == run) {
+      return latest_step(wd) >= step;
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   return false;
