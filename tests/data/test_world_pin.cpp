@@ -45,12 +45,14 @@ constexpr bool kPixelPinnedOpenCv = CV_VERSION_MAJOR == 4 && CV_VERSION_MINOR ==
 
 struct SampleHash {
   uint64_t content, pixels;
+  std::string gt;  // the GT as text, one element a line (what a content mismatch is read from)
 };
 
 // GT points to 1 um (the hash then holds across compilers' last-bit differences in the arc-length
 // resampling); images bit for bit.
 SampleHash sample_hash(const SyntheticDataset& ds, int64_t index) {
   Fnv content, pixels;
+  std::string gt;
   const auto s = ds.sample(index);
   content.bytes(s.token.data(), s.token.size());
   content.value(s.timestamp);
@@ -62,13 +64,16 @@ SampleHash sample_hash(const SyntheticDataset& ds, int64_t index) {
     pixels.bytes(v.image.data, v.image.total() * v.image.elemSize());
     for (const auto& e : v.gt) {
       content.value(e.cls);
+      gt += v.name + " class " + std::to_string(e.cls) + ":";
       for (const auto& p : e.points) {
         content.value(std::llround(p.x() * 1e6));
         content.value(std::llround(p.y() * 1e6));
+        gt += " " + std::to_string(std::llround(p.x() * 1e6)) + "," + std::to_string(std::llround(p.y() * 1e6));
       }
+      gt += "\n";
     }
   }
-  return {content.h, pixels.h};
+  return {content.h, pixels.h, gt};
 }
 
 }  // namespace
@@ -82,12 +87,19 @@ TEST_CASE("the shipped smoke world is pinned: images and GT of four samples", "[
                                          7385307244183935537ull};
   const std::vector<uint64_t> pixels = {225832642261503913ull, 2787645857912343761ull, 7810382133657075383ull,
                                         10008176853898795599ull};
+  const std::string dir = flexmap::testing::temp_dir("world_pin_gt");
   for (size_t i = 0; i < got.size(); ++i) {
-    INFO("sample " << i << ": content " << got[i].content << "ull, pixels " << got[i].pixels << "ull");
+    // The GT in micrometres, to compare with a platform where the pin holds.
+    const std::string file = dir + "/sample_" + std::to_string(i) + ".txt";
+    std::ofstream(file) << got[i].gt;
+    INFO("sample " << i << ": content " << got[i].content << "ull, pixels " << got[i].pixels << "ull; GT in " << file);
     CHECK(got[i].content == content[i]);
     if (kPixelPinnedOpenCv) CHECK(got[i].pixels == pixels[i]);
   }
   if (!kPixelPinnedOpenCv) WARN("pixels not checked: they are pinned on OpenCV 4.6, this is " CV_VERSION);
+  bool same = true;
+  for (size_t i = 0; i < got.size(); ++i) same = same && got[i].content == content[i];
+  if (same) std::filesystem::remove_all(dir);  // kept where a pin failed
 }
 
 TEST_CASE("the nuScenes writer's files are pinned for a small world", "[data][synthetic][pin]") {
