@@ -18,7 +18,7 @@
 # one shared ccache live outside the source tree, in $FLEXMAP_MATRIX_DIR (default
 # /var/cache/flexmap-matrix), and are reused by later runs: a root is made once (debootstrap, then
 # its packages), a rerun only installs what its list gained and builds incrementally. The source is
-# bind-mounted read-only at /src in the root. Needs root, debootstrap and about 25 GB of disk.
+# bind-mounted read-only at /src in the root. Needs root, debootstrap and about 30 GB of disk.
 # Logs: $FLEXMAP_MATRIX_DIR/logs/<root>.log (trixie-cuda: also <root>.device.log, its [device]
 # cases saying that no GPU is present); the summary: $FLEXMAP_MATRIX_DIR/summary.md.
 set -euo pipefail

@@ -224,13 +224,6 @@ void save_export(const torch::jit::Module& module, const nlohmann::json& metadat
 }
 
 LoadedExport load_export(const std::string& path, const torch::Device& device) {
-  // TorchScript's tensor-expression fuser on the CPU: where libtorch was built with LLVM (Debian's
-  // 2.6) the profiling executor compiles fused CPU kernels through LLVM on the second call of each
-  // input shape, which took minutes for this model (a test ran for 8 minutes in the build matrix's
-  // trixie-cuda root). 1.13 does not fuse on the CPU by default; neither does the project on any
-  // release. The setting is process-wide: once a CPU export is loaded, a CUDA export in the same
-  // process runs unfused too (libtorch has no CPU-only switch on every release).
-  if (device.is_cpu()) torch::jit::setTensorExprFuserEnabled(false);
   torch::jit::ExtraFilesMap extra{{kMetadataFile, ""}};
   LoadedExport out;
   try {
@@ -255,6 +248,13 @@ LoadedExport load_export(const std::string& path, const torch::Device& device) {
 }
 
 ExportOutputs run_export(torch::jit::Module& module, const torch::Tensor& images) {
+  // TorchScript's tensor-expression fuser on the CPU: where libtorch was built with LLVM (Debian's
+  // 2.6) the profiling executor compiles fused CPU kernels through LLVM on the second call of each
+  // input shape, which took minutes for this model (tests ran until killed in the build matrix's
+  // trixie-cuda root). 1.13 does not fuse on the CPU by default; the project does not on any
+  // release. The setting is process-wide: after a CPU run, a CUDA export in the same process runs
+  // unfused too (libtorch has no CPU-only switch on every release).
+  if (images.is_cpu()) torch::jit::setTensorExprFuserEnabled(false);
   torch::NoGradGuard no_grad;
   return from_ivalue(module.forward({images}), "exported forward");
 }

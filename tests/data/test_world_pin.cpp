@@ -3,11 +3,9 @@
 // network, ground texture, renderer, writer) must keep these hashes; a deliberate change of the
 // world updates them and says so in its commit.
 //
-// Two pins each. The content (tokens, timestamps, GT points to 1 um; the writer's tables, point
-// clouds and maps) holds on every platform of the build matrix. The pixels (rendered images, the
-// writer's JPEG bytes) come from OpenCV's resampling and the JPEG codec, which differ between
-// releases in the last bits: they are pinned on Debian 12's OpenCV 4.6, and reported (not checked)
-// elsewhere.
+// Two hashes each, so that a failure says which part moved: the content (tokens, timestamps, GT
+// points to 1 um; the writer's tables, point clouds and maps) and the pixels (rendered images, the
+// writer's JPEG bytes). Where a content pin fails, the GT it hashed is written out in micrometres.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -16,8 +14,6 @@
 #include <iterator>
 #include <string>
 #include <vector>
-
-#include <opencv2/core/version.hpp>
 
 #include "flexmap/app/experiment_config.h"
 #include "flexmap/data/synthetic/nuscenes_writer.h"
@@ -39,9 +35,6 @@ struct Fnv {  // FNV-1a, 64 bit
   }
   void value(int64_t v) { bytes(&v, sizeof v); }
 };
-
-// The pixel pins hold for this OpenCV release (Debian 12's).
-constexpr bool kPixelPinnedOpenCv = CV_VERSION_MAJOR == 4 && CV_VERSION_MINOR == 6;
 
 struct SampleHash {
   uint64_t content, pixels;
@@ -94,9 +87,8 @@ TEST_CASE("the shipped smoke world is pinned: images and GT of four samples", "[
     std::ofstream(file) << got[i].gt;
     INFO("sample " << i << ": content " << got[i].content << "ull, pixels " << got[i].pixels << "ull; GT in " << file);
     CHECK(got[i].content == content[i]);
-    if (kPixelPinnedOpenCv) CHECK(got[i].pixels == pixels[i]);
+    CHECK(got[i].pixels == pixels[i]);
   }
-  if (!kPixelPinnedOpenCv) WARN("pixels not checked: they are pinned on OpenCV 4.6, this is " CV_VERSION);
   bool same = true;
   for (size_t i = 0; i < got.size(); ++i) same = same && got[i].content == content[i];
   if (same) std::filesystem::remove_all(dir);  // kept where a pin failed
@@ -131,7 +123,6 @@ TEST_CASE("the nuScenes writer's files are pinned for a small world", "[data][sy
   CHECK(files.size() == 53u);  // 1600 x 900 images and a LIDAR_TOP point cloud per sample since the reader landed
   CHECK(jpegs == 30);          // 5 samples x 6 cameras
   CHECK(content.h == 13519282716279970472ull);
-  if (kPixelPinnedOpenCv) CHECK(pixels.h == 11462980250523126989ull);
-  if (!kPixelPinnedOpenCv) WARN("JPEG bytes not checked: they are pinned on OpenCV 4.6, this is " CV_VERSION);
+  CHECK(pixels.h == 11462980250523126989ull);
   fs::remove_all(root);
 }
