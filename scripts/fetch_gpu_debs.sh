@@ -35,10 +35,10 @@ STUBBED=(libgdal32 libgdcm3.0 libopenexr-3-1-30)
 # decoder has an Imf::Chromaticities member): they are marked "noop" and simply return. Found by
 # running imwrite / imread / imencode of PNG and JPEG against logging stand-ins (docs/gpu_check.md).
 NOOP_STUBS=(GDALAllRegister _ZN7Imf_3_114ChromaticitiesC1ERKN9Imath_3_14Vec2IfEES5_S5_S5_)
-# Libraries every GPU host has (glibc, GCC's runtime, zlib); scripts/gpu_check/prefix.sh checks their
-# versions there (the same list).
-HOST_LIBS=(ld-linux-x86-64.so.2 libc.so.6 libm.so.6 libpthread.so.0 libdl.so.2 librt.so.1 libresolv.so.2
-  libstdc++.so.6 libgcc_s.so.1 libz.so.1)
+# HOST_LIBS: the libraries every GPU host has (glibc, GCC's runtime, zlib), whose versions
+# scripts/gpu_check/prefix.sh checks there; one list for both scripts.
+# shellcheck source=scripts/gpu_check/prefix.sh
+source scripts/gpu_check/prefix.sh
 
 for tool in apt-get dpkg-deb readelf nm; do
   if ! command -v "$tool" >/dev/null 2>&1; then
@@ -122,16 +122,16 @@ printf '%s\n' "${HOST_LIBS[@]}" "${stub_sonames[@]}" >>"$tmp/have.txt"
 sort -u -o "$tmp/have.txt" "$tmp/have.txt"
 lib_dirs=("$tmp/root/usr/lib")  # Debian 12 is usr-merged, but a package may still ship /lib
 if [ -d "$tmp/root/lib" ]; then lib_dirs+=("$tmp/root/lib"); fi
-missing=0
+unresolved=0
 while IFS= read -r elf; do
   for soname in $(needed "$elf"); do
     if ! grep -qxF "$soname" "$tmp/have.txt"; then
       echo "fetch_gpu_debs: ${elf#"$tmp"/root/} needs $soname, which no listed package brings" >&2
-      missing=1
+      unresolved=1
     fi
   done
 done < <(find "${lib_dirs[@]}" "$tmp/root/usr/bin/pkgconf" -name '*.so*' -type f -o -name pkgconf -type f)
-if [ "$missing" -ne 0 ]; then
+if [ "$unresolved" -ne 0 ]; then
   echo "fetch_gpu_debs: add the packages above to $list" >&2
   exit 1
 fi

@@ -143,8 +143,7 @@ run_root() {  # run_root NAME: root, packages, build and tests; writes $matrix_d
   t3=$(date +%s)
   # the figures of the table, read in the root
   local torch compiler cuda tests skipped
-  torch=$(in_root "$root" sh -c "sed -n 's/^Torch_VERSION[^=]*=//p' /build/CMakeCache.txt 2>/dev/null" || true)
-  [ -n "$torch" ] || torch=$(in_root "$root" sh -c "dpkg-query -W -f '\${Version}' libtorch-dev libtorch-cuda-dev 2>/dev/null" || true)
+  torch=$(in_root "$root" sh -c "dpkg-query -W -f '\${Version}' libtorch-dev libtorch-cuda-dev 2>/dev/null" || true)
   compiler=$(in_root "$root" sh -c 'g++ -dumpfullversion 2>/dev/null' || true)
   cuda=$(in_root "$root" sh -c 'nvcc --version 2>/dev/null | sed -n "s/.*release \([0-9.]*\).*/\1/p"' || true)
   tests=$(sed -n 's/^[0-9]*% tests passed, \([0-9]*\) tests\{0,1\} failed out of \([0-9]*\).*/\2 \1/p' "$log" | tail -1)

@@ -8,7 +8,7 @@
 # scripts/gpu_check.sh runs it as its `prefix` step and sources it for lib_dirs.
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 ARCH_LIB=usr/lib/x86_64-linux-gnu  # where Debian's amd64 packages put their libraries
-# The libraries every GPU host has (as in fetch_gpu_debs.sh); check_host_versions checks them.
+# The libraries every GPU host has (fetch_gpu_debs.sh sources this list); check_host_versions checks them.
 HOST_LIBS=(ld-linux-x86-64.so.2 libc.so.6 libm.so.6 libpthread.so.0 libdl.so.2 librt.so.1 libresolv.so.2
   libstdc++.so.6 libgcc_s.so.1 libz.so.1)
 
