@@ -12,18 +12,21 @@
 #   scripts/matrix.sh --root forky      one root (repeat --root for several)
 #   scripts/matrix.sh --prepare         make the roots and install their packages, build nothing
 #   scripts/matrix.sh --list            the roots and their package lists
+#   scripts/matrix.sh --commit REV      test commit REV (default HEAD)
 #
 # Each root runs exactly the README's test command, `bash scripts/test.sh`, with its own package
 # list (third_party/debian_packages*.txt, FLEXMAP_PACKAGE_LIST). The roots, their build folders and
 # one shared ccache live outside the source tree, in $FLEXMAP_MATRIX_DIR (default
 # /var/cache/flexmap-matrix), and are reused by later runs: a root is made once (debootstrap, then
-# its packages), a rerun only installs what its list gained and builds incrementally. The source is
-# bind-mounted read-only at /src in the root. Needs root, debootstrap and about 30 GB of disk.
+# its packages), a rerun only installs what its list gained and builds incrementally. What is tested
+# is a commit, not the work tree: a clone of it in $FLEXMAP_MATRIX_DIR/source, bind-mounted read-only
+# at /src in each root (so the tree can change while the matrix runs; uncommitted changes are not
+# tested, and the run says so). Needs root, debootstrap and about 30 GB of disk.
 # Logs: $FLEXMAP_MATRIX_DIR/logs/<root>.log (trixie-cuda: also <root>.device.log, its [device]
 # cases saying that no GPU is present); the summary: $FLEXMAP_MATRIX_DIR/summary.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-src=$PWD
+repo=$PWD
 matrix_dir=${FLEXMAP_MATRIX_DIR:-/var/cache/flexmap-matrix}
 mirror=${FLEXMAP_MATRIX_MIRROR:-http://deb.debian.org/debian}
 all_roots=(bookworm trixie forky trixie-cuda)
@@ -44,12 +47,14 @@ cmake_args_of() { case $1 in trixie-cuda) echo "-DFLEXMAP_WITH_NCCL=ON" ;; *) ec
 usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//' >&2; exit 2; }
 roots=()
 prepare_only=0
+commit=HEAD
 while [ $# -gt 0 ]; do
   case $1 in
     --root) [ $# -ge 2 ] || usage
             case " ${all_roots[*]} " in *" $2 "*) roots+=("$2") ;; *) echo "matrix: unknown root '$2' (roots: ${all_roots[*]})" >&2; exit 2 ;; esac
             shift 2 ;;
     --prepare) prepare_only=1; shift ;;
+    --commit) [ $# -ge 2 ] || usage; commit=$2; shift 2 ;;
     --list) for r in "${all_roots[@]}"; do printf '%-12s %-8s %-40s %s\n' "$r" "$(suite_of "$r")" "$(packages_of "$r")" "$(cmake_args_of "$r")"; done; exit 0 ;;
     -h|--help) usage ;;
     *) echo "matrix: unknown argument '$1'" >&2; usage ;;
@@ -58,6 +63,19 @@ done
 [ ${#roots[@]} -gt 0 ] || roots=("${all_roots[@]}")
 [ "$(id -u)" -eq 0 ] || { echo "matrix: needs root (debootstrap, chroot, bind mounts)" >&2; exit 2; }
 command -v debootstrap >/dev/null || { echo "matrix: debootstrap not found (apt-get install debootstrap)" >&2; exit 2; }
+rev=$(git -C "$repo" rev-parse --verify --quiet "$commit^{commit}") ||
+  { echo "matrix: '$commit' is not a commit of $repo" >&2; exit 2; }
+
+# ---- the source: a clone of the commit, kept until the next run ---------------------------------
+# The same path (/src) in every run keeps the roots' build folders and the ccache valid.
+src=$matrix_dir/source
+mkdir -p "$matrix_dir"
+if [ ! -d "$src/.git" ]; then rm -rf "$src"; git clone --quiet --no-checkout "$repo" "$src"; fi
+git -C "$src" fetch --quiet "$repo" "$rev"
+git -C "$src" checkout --quiet --force --detach "$rev"
+git -C "$src" clean --quiet -fdx
+git -C "$repo" diff --quiet HEAD 2>/dev/null ||
+  echo "matrix: the work tree has uncommitted changes; they are not tested (commit $(git -C "$repo" rev-parse --short "$rev"))"
 mkdir -p "$matrix_dir/roots" "$matrix_dir/logs" "$matrix_dir/ccache"
 
 # ---- mounts: /proc, /sys, /dev, the source and the cache; always undone ------------------------
@@ -127,7 +145,7 @@ run_root() {  # run_root NAME: root, packages, build and tests; writes $matrix_d
   ) >>"$log" 2>&1 || status=$?
   t2=$(date +%s)
   if [ $status -eq 0 ] && [ $prepare_only -eq 0 ]; then
-    echo "matrix: $name: $(date -u +%FT%TZ): scripts/test.sh (source $src at /src, build in /build)" >>"$log"
+    echo "matrix: $name: $(date -u +%FT%TZ): scripts/test.sh (commit $rev at /src, build in /build)" >>"$log"
     in_root "$root" env FLEXMAP_PACKAGE_LIST="$(packages_of "$name")" FLEXMAP_BUILD_DIR=/build \
       FLEXMAP_CMAKE_ARGS="$(cmake_args_of "$name")" bash -c 'cd /src && bash scripts/test.sh' >>"$log" 2>&1 || status=$?
   fi
@@ -150,7 +168,7 @@ run_root() {  # run_root NAME: root, packages, build and tests; writes $matrix_d
   skipped=$(grep -c 'Skipped \| Not Run' "$log" || true)
   unmount_all
   mkdir -p "$matrix_dir/results"
-  printf '%s|%s|%s|%s|%s|%s|%s|%s|%s|%s\n' "$name" "${torch:--}" "GCC ${compiler:--}" "${cuda:--}" \
+  printf '%s|%s|%s|%s|%s|%s|%s|%s|%s|%s|%s\n' "$name" "${rev:0:10}" "${torch:--}" "GCC ${compiler:--}" "${cuda:--}" \
     "${tests:-- -}" "$skipped" "$((t1 - t0))" "$((t2 - t1))" "$((t3 - t2))" "$status" >"$matrix_dir/results/$name"
   return $status
 }
@@ -163,14 +181,14 @@ done
 
 # ---- the summary ------------------------------------------------------------------------------
 {
-  echo "| root | libtorch | compiler | CUDA | tests passed | failed | skipped | debootstrap (s) | packages (s) | build + tests (s) | result |"
-  echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+  echo "| root | commit | libtorch | compiler | CUDA | tests passed | failed | skipped | debootstrap (s) | packages (s) | build + tests (s) | result |"
+  echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
   for r in "${roots[@]}"; do
     [ -f "$matrix_dir/results/$r" ] || continue
-    IFS='|' read -r name torch compiler cuda tests skipped made packages build status <"$matrix_dir/results/$r"
+    IFS='|' read -r name tested torch compiler cuda tests skipped made packages build status <"$matrix_dir/results/$r"
     read -r total nfail <<<"$tests"
     passed=-; [ "$total" != - ] && passed=$((total - nfail))
-    printf '| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |\n' "$name" "$torch" "$compiler" "$cuda" \
+    printf '| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |\n' "$name" "$tested" "$torch" "$compiler" "$cuda" \
       "$passed" "$nfail" "$skipped" "$made" "$packages" "$build" "$([ "$status" = 0 ] && echo passed || echo "FAILED ($status)")"
   done
 } | tee "$matrix_dir/summary.md"

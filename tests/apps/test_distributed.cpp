@@ -287,6 +287,25 @@ TEST_CASE("torchrun --no_python launches flexmap_train", "[apps][distributed]") 
     WARN("skipped: no python3 with torch (Debian: apt install python3-torch) to run torchrun");
     return;
   }
+  // torchrun's rendezvous creates its store through Python's TCPStore, which from PyTorch 2.14 asks
+  // for the libuv server whatever USE_LIBUV says; a PyTorch built without libuv (Debian's 2.14)
+  // then has no working torchrun at all. Only that refusal skips; any other failure of the probe
+  // is left to the launch below to report.
+  const std::string probe_dir = flexmap::testing::temp_dir("dist_torchrun_probe");
+  const std::string probe_log = probe_dir + "/probe.log";
+  const int probe = std::system(("env USE_LIBUV=0 " + python +
+                                 " -c 'import datetime, torch.distributed as d; "
+                                 "d.TCPStore(\"127.0.0.1\", 0, 1, True, datetime.timedelta(seconds=10))' > " +
+                                 probe_log + " 2>&1")
+                                    .c_str());
+  const bool no_libuv = probe != 0 && read_text(probe_log).find("without libuv support") != std::string::npos;
+  fs::remove_all(probe_dir);
+  if (no_libuv) {
+    WARN(
+        "skipped: this python3-torch's TCPStore asks for libuv even under USE_LIBUV=0 and PyTorch "
+        "was built without it, so its torchrun cannot start (docs/distributed.md)");
+    return;
+  }
   const std::string& one = reference_run();
   const std::string wd = flexmap::testing::temp_dir("dist_torchrun");
   // --redirects / --tee 1: Debian's torch 1.13 on Python 3.11 cannot parse their default "0"
