@@ -12,7 +12,6 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <sstream>
 
 #include <torch/cuda.h>
 
@@ -20,6 +19,8 @@
 #include "flexmap/app/env_info.h"
 #include "flexmap/app/experiment_config.h"
 #include "flexmap/core/error.h"
+#include "flexmap/core/memory_usage.h"
+#include "flexmap/core/text.h"
 #include "flexmap/export/inference_model.h"
 #include "flexmap/inference/predict.h"
 #include "flexmap/model/autocast.h"
@@ -29,25 +30,6 @@ namespace {
 
 using namespace flexmap;
 using Clock = std::chrono::steady_clock;
-
-std::vector<std::string> split(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  for (std::string item; std::getline(ss, item, ',');) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
-// Peak resident memory since the last reset (VmHWM), MiB; reset_peak() starts a new period.
-double peak_rss_mib() {
-  std::ifstream in("/proc/self/status");
-  for (std::string line; std::getline(in, line);) {
-    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
-  }
-  return -1;
-}
-void reset_peak() { std::ofstream("/proc/self/clear_refs") << "5"; }
 
 void sync(const torch::Device& d) {
   if (d.is_cuda()) torch::cuda::synchronize(d.index());
@@ -85,13 +67,13 @@ void print_row(const Row& r, bool exported) {
 
 int run_bench(AppContext& ctx) {
   const auto& cli = ctx.cli;
-  const auto presets = split(cli.value("preset").value_or("tiny,paper"));
+  const auto presets = cli.list("preset").value_or(std::vector<std::string>{"tiny", "paper"});
   const auto views = cli.positive_list("views").value_or(std::vector<int64_t>{1, 2, 6});
   const auto frames = cli.positive_list("frames").value_or(std::vector<int64_t>{1, 3});
   const int64_t repeats = cli.positive("repeats").value_or(3);
   std::vector<std::string> device_names = {"cpu"};
   if (torch::cuda::is_available()) device_names.push_back("cuda");
-  if (const auto d = cli.value("devices")) device_names = split(*d);
+  if (const auto d = cli.list("devices")) device_names = *d;
   std::vector<torch::Device> devices;
   for (const std::string& dev : device_names) {
     try {
@@ -146,7 +128,7 @@ int run_bench(AppContext& ctx) {
                                         torch::TensorOptions().device(device));
         const auto ids = model::time_major_ids(target.views, target.frames);
         const auto stream_ids = ids.stream_ids.to(device), time_ids = ids.time_ids.to(device);
-        reset_peak();
+        reset_peak_resident();
         reset_cuda_peak(dev);
         Row row{preset, dev, target.views, target.frames, 1e30, 0, {}, 0};
         // TorchScript's profiling executor specialises and optimises the graph during its first
@@ -176,7 +158,7 @@ int run_bench(AppContext& ctx) {
             row.stages = st;
           }
         }
-        row.peak_mib = device.is_cuda() ? cuda_peak_mib(dev) : peak_rss_mib();  // CUDA: -1 without CUDA stats
+        row.peak_mib = device.is_cuda() ? cuda_peak_mib(dev) : peak_resident_mib();  // CUDA: -1 without CUDA stats
         print_row(row, exported.has_value());
       }
     }

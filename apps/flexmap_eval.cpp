@@ -9,7 +9,6 @@
 #include <filesystem>
 #include <map>
 #include <set>
-#include <sstream>
 #include <unordered_set>
 
 #include <spdlog/spdlog.h>
@@ -19,6 +18,7 @@
 #include "flexmap/app/distributed_setup.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/state_dict.h"
+#include "flexmap/core/text.h"
 #include "flexmap/eval/drawing.h"
 #include "flexmap/eval/ego_predictions.h"
 #include "flexmap/eval/evaluator.h"
@@ -34,22 +34,6 @@ namespace {
 using namespace flexmap;
 using namespace flexmap::eval;
 
-std::vector<std::string> split_list(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
-std::string join(const std::vector<std::string>& items) {
-  std::string s;
-  for (const auto& i : items) s += (s.empty() ? "" : ", ") + i;
-  return s;
-}
-
 std::string join_numbers(const std::vector<double>& v) {
   std::string s;
   for (double d : v) s += (s.empty() ? "" : ", ") + threshold_key(d);
@@ -60,7 +44,7 @@ std::string join_numbers(const std::vector<double>& v) {
 std::vector<std::string> config_names(const AppContext& ctx) {
   const ExperimentOptions& opts = ctx.config->options;
   std::vector<std::string> names = opts.eval().camera_configs();
-  if (const auto c = ctx.cli.value("configs")) names = split_list(*c);
+  if (const auto c = ctx.cli.list("configs")) names = *c;
   if (names.empty()) throw usage_error("--configs: no camera configuration named");
   for (const std::string& n : names) {
     if (opts.data().camera_configs().count(n) == 0) {

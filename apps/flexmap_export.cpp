@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "flexmap/app/app.h"
+#include "flexmap/app/export_settings.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/state_dict.h"
 #include "flexmap/export/export_model.h"
@@ -31,7 +32,7 @@ int run_export(AppContext& ctx) {
   if (cli.value("camera-config") && cli.value("views")) {
     throw usage_error("--camera-config and --views are exclusive (see flexmap_export --help)");
   }
-  export_::ExportSettings s;
+  export_::ExportSettings s = export_settings(opts);
   std::vector<int64_t> views;
   if (const auto v = cli.positive_list("views")) {
     views = *v;
@@ -49,8 +50,6 @@ int run_export(AppContext& ctx) {
   for (const int64_t v : views) {
     for (const int64_t t : frames) s.targets.push_back({v, t});
   }
-  s.height = opts.data().image_size()[0];
-  s.width = opts.data().image_size()[1];
   if (const auto image = cli.value("image")) {
     const size_t x = image->find('x');
     if (x == std::string::npos) throw usage_error("--image: expected HxW, got '" + *image + "'");
@@ -63,12 +62,8 @@ int run_export(AppContext& ctx) {
       throw usage_error("--image: expected HxW (positive integers), got '" + *image + "'");
     }
   }
-  s.top_k = opts.eval().top_k();
-  s.bev_range = opts.data().gt().bev_range();
-  s.classes = opts.eval().classes();
   s.config_text = slurp(ctx.work_dir + "/config.yaml");
   s.checkpoint = *checkpoint;
-  s.bf16 = opts.export_options().bf16();
   const std::string out = cli.value("out").value_or(ctx.work_dir + "/" + opts.export_options().output());
 
   model::FlexMap net(opts.model());

@@ -2,13 +2,14 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <sstream>
 
 #include <spdlog/spdlog.h>
 #include <opencv2/imgproc.hpp>
 
 #include "flexmap/app/app.h"
+#include "flexmap/app/export_settings.h"
 #include "flexmap/core/error.h"
+#include "flexmap/core/text.h"
 #include "flexmap/data/dataset_factory.h"
 #include "flexmap/eval/drawing.h"
 #include "flexmap/eval/result_file.h"
@@ -36,11 +37,7 @@ std::vector<std::string> image_paths(const std::string& arg) {
     if (out.empty()) throw usage_error("--images: no .jpg / .png / .bmp file in " + arg);
     return out;
   }
-  std::stringstream ss(arg);
-  for (std::string item; std::getline(ss, item, ',');) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
+  return split_list(arg);
 }
 
 struct Outputs {
@@ -94,12 +91,7 @@ int run_infer(AppContext& ctx) {
   }
   const export_::ExportTarget target{static_cast<int64_t>(names.size()),
                                      cli.positive("frames").value_or(opts.export_options().num_frames())};
-  export_::ExportSettings defaults;
-  defaults.height = opts.data().image_size()[0];
-  defaults.width = opts.data().image_size()[1];
-  defaults.top_k = opts.eval().top_k();
-  defaults.bev_range = opts.data().gt().bev_range();
-  defaults.classes = opts.eval().classes();
+  const export_::ExportSettings defaults = export_settings(opts);
   export_::InferenceModel model =
       export_::InferenceModel::open(*model_path, opts.model(), defaults, torch::Device(opts.run().device()));
   const export_::ExportSettings& s = model.settings();

@@ -2,7 +2,6 @@
 // the synthetic dataset written to disk in nuScenes on-disk format.
 #include <cstdio>
 #include <filesystem>
-#include <sstream>
 
 #include <spdlog/spdlog.h>
 #include <opencv2/imgcodecs.hpp>
@@ -10,6 +9,7 @@
 
 #include "flexmap/app/app.h"
 #include "flexmap/core/error.h"
+#include "flexmap/core/text.h"
 #include "flexmap/data/synthetic/av2_writer.h"
 #include "flexmap/data/synthetic/nuscenes_writer.h"
 #include "flexmap/data/synthetic/sample_drawing.h"
@@ -42,12 +42,7 @@ std::vector<std::string> parse_cameras(const data::DataOptions& options, const s
   if (!text || text->empty()) return {};
   const auto it = options.camera_configs().find(*text);
   if (it != options.camera_configs().end()) return it->second;
-  std::vector<std::string> names;
-  std::stringstream ss(*text);
-  for (std::string name; std::getline(ss, name, ',');) {
-    if (!name.empty()) names.push_back(name);
-  }
-  return names;
+  return split_list(*text);
 }
 
 }  // namespace

@@ -23,8 +23,8 @@
 #include <vector>
 
 #include "bench/bench_args.h"
-#include "bench/bench_memory.h"
 #include "flexmap/core/error.h"
+#include "flexmap/core/memory_usage.h"
 #include "flexmap/data/av2/arrow_reader.h"
 #include "flexmap/data/av2/arrow_writer.h"
 #include "flexmap/data/av2/av2_gt.h"
@@ -41,8 +41,6 @@
 #include <opencv2/imgproc.hpp>
 
 namespace {
-
-using flexmap::bench::peak_rss_gib;
 
 using namespace flexmap;
 using namespace flexmap::data::av2;
@@ -90,7 +88,7 @@ int bench_log(int argc, char** argv) {
   if (!index.problems.empty()) throw input_error(dir, index.problems[0].str());
   std::printf("  index: %.3f s (%lld samples, %lld dropped); peak RSS %.3f GiB\n", index_s,
               static_cast<long long>(index.samples.size()), static_cast<long long>(index.dropped_frames),
-              peak_rss_gib());
+              (flexmap::peak_resident_mib() / 1024.0));
   geometry::GtOptions gt;
   double gt_s[2] = {0, 0};
   int64_t elements = 0, points = 0;
@@ -103,7 +101,7 @@ int bench_log(int argc, char** argv) {
     points = cache.num_points();
     std::printf("  GT on %d thread(s): %.2f s, %.0f samples/s (%lld elements, %lld points); peak RSS %.3f GiB\n", n,
                 gt_s[k], static_cast<double>(index.samples.size()) / gt_s[k], static_cast<long long>(elements),
-                static_cast<long long>(points), peak_rss_gib());
+                static_cast<long long>(points), (flexmap::peak_resident_mib() / 1024.0));
   }
   std::printf("  700 training logs: index %.0f s, GT %.0f min on 1 thread, %.0f min on %d, cache %.2f GB\n",
               700 * index_s, 700 * gt_s[0] / 60, 700 * gt_s[1] / 60, threads,

@@ -28,6 +28,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "flexmap/core/memory_usage.h"
 #include "flexmap/core/threading/runtime_env.h"
 #include "flexmap/eval/evaluator.h"
 #include "flexmap/eval/report.h"
@@ -78,16 +79,6 @@ void make_frame(std::mt19937& rng, int64_t points, ResultFrame& g, ResultFrame& 
   for (int k = 0; k < 30; ++k) p.elements.push_back({k % 3, 0.5 * score(rng), random_line(rng, points)});
 }
 
-// Resident memory of this process (VmRSS) or its peak (VmHWM), MiB.
-double rss_mib(const char* field = "VmHWM:") {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind(field, 0) == 0) return std::stod(line.substr(std::strlen(field))) / 1024.0;
-  }
-  return -1;
-}
-
 // The machine's roof for filling memory: seconds to first-touch 1 GiB of fresh anonymous memory
 // (one write per 4 KiB page). On this VM it is large and varies with the host (see
 // docs/evaluation.md); every byte the reader keeps pays it once.
@@ -130,7 +121,7 @@ void write_val_files(const std::string& dir, int64_t samples, int64_t points, in
   const double gen_s = seconds_since(t0);
   // What an evaluation of a model (flexmap_eval --checkpoint, the trainer's) holds for one camera
   // configuration at a time: its predictions and ground truth in memory.
-  const double frames_mib = rss_mib("VmRSS:");
+  const double frames_mib = resident_mib();
   auto t = std::chrono::steady_clock::now();
   write_result_file(dir + "/predictions.json", pred, FileKind::kPredictions, threads);
   const double write_pred_s = seconds_since(t);
@@ -172,7 +163,7 @@ int read_val_files(const std::string& dir, int threads, bool whole) {
   auto t = t_total;
   const ResultFile gt = read_result_file(gt_path, FileKind::kGroundTruth, ro);
   const double read_gt_s = seconds_since(t);
-  const double rss_gt = rss_mib("VmRSS:");
+  const double rss_gt = resident_mib();
   const double frames = static_cast<double>(gt.frames.size());
   double read_pred_s = 0, eval_s = 0;
   EvalResult r;
@@ -204,7 +195,7 @@ int read_val_files(const std::string& dir, int threads, bool whole) {
   }
   std::printf("mAP %.4f, write metrics %.2f s; read + evaluate + write: %.1f s\n", r.configs[0].map.value_or(-1),
               report_s, total_s);
-  const double peak = rss_mib();
+  const double peak = peak_resident_mib();
   const double touch = first_touch_s_per_gib();  // after the peak is read: its 1 GiB would count
   std::printf("memory: %.0f MiB after the ground truth, peak %.0f MiB\n", rss_gt, peak);
   // The stated bound of the streamed evaluation (docs/reliability.md): the ground truth plus at

@@ -22,16 +22,14 @@
 #include <opencv2/imgproc.hpp>
 
 #include "bench/bench_args.h"
-#include "bench/bench_memory.h"
 #include "flexmap/core/error.h"
+#include "flexmap/core/memory_usage.h"
 #include "flexmap/data/image_loader.h"
 #include "flexmap/data/nuscenes/nuscenes_dataset.h"
 #include "flexmap/data/nuscenes/nuscenes_index.h"
 #include "flexmap/data/nuscenes/tables.h"
 
 namespace {
-
-using flexmap::bench::peak_rss_gib;
 
 using namespace flexmap;
 using Clock = std::chrono::steady_clock;
@@ -46,7 +44,7 @@ int bench_tables(int argc, char** argv) {
   const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
   std::printf("tables %s/%s threads %d\n", dir.c_str(), version.c_str(), threads);
   std::printf("  %.2f GB of JSON in %.1f s (%.0f MB/s); peak RSS %.2f GiB\n", t.stats.bytes / 1e9, secs,
-              t.stats.bytes / 1e6 / secs, peak_rss_gib());
+              t.stats.bytes / 1e6 / secs, (flexmap::peak_resident_mib() / 1024.0));
   std::printf("  rows: scene %zu sample %zu sample_data %lld (key frames kept %zu) ego_pose %lld (kept %zu)\n",
               t.scenes.size(), t.samples.size(), static_cast<long long>(t.stats.sample_data_rows), t.key_frames.size(),
               static_cast<long long>(t.stats.ego_pose_rows), t.ego_poses.size());
@@ -57,7 +55,7 @@ int bench_tables(int argc, char** argv) {
   const auto index = data::nuscenes::index_split(t, names, data::nuscenes::rig_channels());
   std::printf("  index of %zu scenes: %zu samples, %zu problems in %.2f s; peak RSS %.2f GiB\n", names.size(),
               index.samples.size(), index.problems.size(), std::chrono::duration<double>(Clock::now() - t1).count(),
-              peak_rss_gib());
+              (flexmap::peak_resident_mib() / 1024.0));
   return 0;
 }
 

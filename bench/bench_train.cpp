@@ -25,6 +25,7 @@
 #include "bench_args.h"
 #include "flexmap/app/env_info.h"
 #include "flexmap/app/experiment_config.h"
+#include "flexmap/core/memory_usage.h"
 #include "flexmap/core/threading/runtime_env.h"
 #include "flexmap/data/data_options.h"
 #include "flexmap/model/flexmap.h"
@@ -38,17 +39,6 @@ using namespace flexmap;
 using bench::arg;
 using bench::parse_list;
 using Clock = std::chrono::steady_clock;
-
-// VmHWM of this process in GiB; reset_peak() starts a new high-water mark (Linux >= 4.0).
-double peak_gib() {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / (1024.0 * 1024.0);
-  }
-  return 0;
-}
-void reset_peak() { std::ofstream("/proc/self/clear_refs") << "5"; }
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
@@ -89,7 +79,7 @@ int main(int argc, char** argv) {
       plan.cameras = configs.at("front"), plan.num_frames = s;
     }
     const int64_t b = std::max<int64_t>(1, fpb / s);
-    reset_peak();
+    reset_peak_resident();
     flexmap::reset_cuda_peak(trainer.options().device);
     double data_s = 0, step_s = 0, loss_s = 0, backward_s = 0, optimizer_s = 0;
     model::StageTimes stages;
@@ -119,7 +109,7 @@ int main(int argc, char** argv) {
     step_s /= steps;
     std::printf("%4lld %4lld %4lld %10.3f %10.3f %10.2f %10.3f\n", static_cast<long long>(s), static_cast<long long>(b),
                 static_cast<long long>(plan.num_frames), data_s, step_s, static_cast<double>(b * s) / step_s,
-                peak_gib());
+                peak_resident_mib() / 1024.0);
     const double cuda_mib = flexmap::cuda_peak_mib(trainer.options().device);
     std::printf(
         "     phases s: geometry %.3f fusion %.3f enhancer %.3f decoder %.3f loss %.3f backward %.3f "
@@ -133,8 +123,8 @@ int main(int argc, char** argv) {
           "\"step_s\": %.4f, \"frames_per_s\": %.3f, \"peak_rss_gib\": %.3f, \"cuda_peak_gib\": %.3f, "
           "\"activation_checkpointing\": %s, \"bf16\": %s}\n",
           trainer.options().device.c_str(), static_cast<long long>(s), static_cast<long long>(b),
-          static_cast<long long>(plan.num_frames), data_s, step_s, static_cast<double>(b * s) / step_s, peak_gib(),
-          cuda_mib >= 0 ? cuda_mib / 1024.0 : -1.0,
+          static_cast<long long>(plan.num_frames), data_s, step_s, static_cast<double>(b * s) / step_s,
+          peak_resident_mib() / 1024.0, cuda_mib >= 0 ? cuda_mib / 1024.0 : -1.0,
           trainer.options().train.activation_checkpointing() ? "true" : "false",
           trainer.options().train.bf16() ? "true" : "false");
     }

@@ -20,9 +20,9 @@
 #include <torch/cuda.h>
 #include <torch/torch.h>
 
-#include "bench/bench_memory.h"
 #include "flexmap/app/env_info.h"
 #include "flexmap/core/error.h"
+#include "flexmap/core/memory_usage.h"
 #include "flexmap/core/state_dict.h"
 #include "flexmap/core/threading/blas.h"
 #include "flexmap/core/threading/runtime_env.h"
@@ -30,7 +30,6 @@
 #include "flexmap/model/autocast.h"
 #include "flexmap/model/vggt/aggregator.h"
 
-using flexmap::bench::peak_rss_gib;
 using flexmap::model::vggt::Aggregator;
 using flexmap::model::vggt::AggregatorOptions;
 
@@ -143,8 +142,8 @@ void bench_forward(const std::vector<std::string>& args) {
       best_cpu = std::min(best_cpu, cpu_s() - ca);
       total += dt;
     }
-    const double peak_mib =
-        device.is_cuda() ? flexmap::cuda_peak_mib(device_name) : peak_rss_gib() * 1024.0;  // -1: not measurable
+    const double peak_mib = device.is_cuda() ? flexmap::cuda_peak_mib(device_name)
+                                             : (flexmap::peak_resident_mib() / 1024.0) * 1024.0;  // -1: not measurable
     // The roof is measured right before and after the timed runs (this machine is shared).
     const double roof = 0.5 * (roof_before + roof_now());
     const double gflop = forward_flops(agg->options, 1, s, h, w) * 1e-9;
@@ -169,7 +168,7 @@ void bench_forward(const std::vector<std::string>& args) {
         "%-4s %ldx%ld x%ld frame(s): init %.1f s, forward best %.4f s (mean %.4f s over %d), %.1f GFLOP -> "
         "%.1f GFLOP/s = %.0f%% of the measured fp32 matmul %.1f GFLOP/s, peak RSS %.2f GiB\n",
         name.c_str(), static_cast<long>(h), static_cast<long>(w), static_cast<long>(s), t_init, best, total / runs,
-        runs, gflop, gflop / best, 100.0 * gflop / best / roof, roof, peak_rss_gib());
+        runs, gflop, gflop / best, 100.0 * gflop / best / roof, roof, (flexmap::peak_resident_mib() / 1024.0));
     // CPU-time view (robust on a shared machine): GFLOP per CPU-second against the matmul's.
     const double roof_cpu = matmul_gflop_per_cpu_s();
     std::printf("     CPU time %.2f s: %.1f GFLOP per CPU-s = %.0f%% of matmul's %.1f GFLOP per CPU-s\n", best_cpu,
@@ -203,7 +202,7 @@ void bench_save(const std::vector<std::string>& args) {
     }
     std::printf("save %s: %.1f s\n", ext.c_str(), now_s() - t0);
   }
-  std::printf("peak RSS %.2f GiB\n", peak_rss_gib());
+  std::printf("peak RSS %.2f GiB\n", (flexmap::peak_resident_mib() / 1024.0));
 }
 
 void bench_load(const std::vector<std::string>& args) {
@@ -214,13 +213,13 @@ void bench_load(const std::vector<std::string>& args) {
   double t0 = now_s();
   Aggregator agg(options);  // construction (no random init) + strict load
   const double t_total = now_s() - t0;
-  const double rss = peak_rss_gib();
+  const double rss = (flexmap::peak_resident_mib() / 1024.0);
   t0 = now_s();
   agg->load_checkpoint(file);  // the load alone, into the existing module
   std::printf(
       "load %s: construct + strict load %.1f s, peak RSS %.2f GiB; strict load alone %.1f s; "
       "peak RSS %.2f GiB\n",
-      file.c_str(), t_total, rss, now_s() - t0, peak_rss_gib());
+      file.c_str(), t_total, rss, now_s() - t0, (flexmap::peak_resident_mib() / 1024.0));
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
 # A mid-size FlexMap for CPU measurements of training memory (bench_train; docs/training.md,
-# "Gradient checkpointing"): the paper's trained modules (fusion C = 256 with its channel widths,
-# 4 enhancer layers, 6 decoder layers of 50 x 20 queries, 8 heads, the paper's FFN widths and full
-# self-attention) on the tiny frozen geometry transformer, at the smoke run's image size.
+# "GPU settings: gradient checkpointing and bf16"): the paper's trained modules (fusion C = 256
+# with its channel widths, 4 enhancer layers, 6 decoder layers of 50 x 20 queries, 8 heads, the
+# paper's FFN widths and full self-attention) on the tiny frozen geometry transformer, at the smoke
+# run's image size. Its figures: docs/results.md.
 _base_: smoke.yaml
 run:
   name: bench_mid

@@ -1,5 +1,5 @@
-# One Catch2 binary per area (tests/<area>/*.cpp, one test file per library file). Every test case
-# is registered with CTest; cases tagged [slow] are left out of the default run and registered as
+# One Catch2 binary per area (tests/<area>/*.cpp, test files named after the files they test).
+# Every test case is registered with CTest; cases tagged [slow] are left out of the default run and registered as
 # one `<binary>_slow` entry with the label "slow" (ctest -L slow runs them). --warn NoTests (Catch2
 # 2; UnmatchedTestSpec in Catch2 3) makes a test name that matches nothing fail instead of passing
 # silently.

@@ -6,8 +6,9 @@ flexmap_area(app TORCH
     app.cpp
     distributed_setup.cpp
     env_info.cpp
+    export_settings.cpp
   DEPS
-    flexmap_core flexmap_distributed opencv_core GEOS::geos_c spdlog::spdlog
+    flexmap_core flexmap_distributed flexmap_torchscript opencv_core GEOS::geos_c spdlog::spdlog
 )
 # A CUDA build of libtorch (TorchConfig found libc10_cuda): the CUDA allocator's statistics.
 if(C10_CUDA_LIBRARY)

@@ -9,8 +9,8 @@
 
 #include "flexmap/core/atomic_file.h"
 #include "flexmap/core/error.h"
-#include "flexmap/core/first_line.h"
 #include "flexmap/core/logging.h"
+#include "flexmap/core/text.h"
 #include "flexmap/core/threading/runtime_env.h"
 
 namespace flexmap {
@@ -82,13 +82,6 @@ int run_app(const AppSpec& spec, int argc, char** argv, const std::function<int(
     print_error(spec.name, e.what());
     return 1;
   }
-}
-
-int run_unavailable_app(const AppSpec& spec, int argc, char** argv, const std::string& issue) {
-  return run_app(spec, argc, argv, [&](AppContext&) -> int {
-    throw runtime_error("",
-                        spec.name + " is not available yet (" + issue + "); the config was validated, nothing was run");
-  });
 }
 
 }  // namespace flexmap

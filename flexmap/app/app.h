@@ -27,8 +27,4 @@ struct AppContext {
 
 int run_app(const AppSpec& spec, int argc, char** argv, const std::function<int(AppContext&)>& body);
 
-// For the apps whose capability has not landed yet: validates the config like every app (so
-// --check-config works), then fails with a runtime error (exit 1) that says what is missing.
-int run_unavailable_app(const AppSpec& spec, int argc, char** argv, const std::string& issue);
-
 }  // namespace flexmap

@@ -12,6 +12,8 @@ flexmap_area(core TORCH
     stop_signal.cpp
     work_dir_lock.cpp
     command_line.cpp
+    text.cpp
+    memory_usage.cpp
     state_dict.cpp
     torch_zip.cpp
     pickle_reader.cpp

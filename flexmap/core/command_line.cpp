@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "flexmap/core/error.h"
+#include "flexmap/core/text.h"
 
 namespace flexmap {
 
@@ -115,6 +116,12 @@ std::optional<std::vector<int64_t>> CommandLine::positive_list(const std::string
     start = comma + 1;
   }
   return out;
+}
+
+std::optional<std::vector<std::string>> CommandLine::list(const std::string& name) const {
+  const auto text = value(name);
+  if (!text) return std::nullopt;
+  return split_list(*text);
 }
 
 std::optional<int64_t> CommandLine::positive(const std::string& name) const {

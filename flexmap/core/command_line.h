@@ -37,6 +37,9 @@ class CommandLine {
   // The value as positive integers, comma separated ("1,2,6"), or nullopt when not given; anything
   // else is a usage error "--<name>: expected positive integers, got '<item>'".
   std::optional<std::vector<int64_t>> positive_list(const std::string& name) const;
+  // The value as a comma-separated list of names ("front,all6"; empty items left out), or nullopt
+  // when not given.
+  std::optional<std::vector<std::string>> list(const std::string& name) const;
   // The same for a single positive integer.
   std::optional<int64_t> positive(const std::string& name) const;
   // Every value of a repeatable option, in order.

@@ -31,7 +31,7 @@
 #include <spdlog/spdlog.h>
 
 #include "flexmap/core/error.h"
-#include "flexmap/core/first_line.h"
+#include "flexmap/core/text.h"
 #include "flexmap/distributed/tcp_store_options.h"
 
 namespace flexmap::dist {

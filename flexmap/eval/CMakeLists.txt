@@ -14,6 +14,7 @@ flexmap_area(evaluation
     miou.cpp
     scene_map.cpp
     report.cpp
+    axis_ticks.cpp
     drawing.cpp
     pictures.cpp
   DEPS

@@ -14,6 +14,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/core/progress.h"
+#include "flexmap/core/text.h"
 #include "flexmap/core/threading/parallel_for.h"
 #include "flexmap/eval/evaluator.h"
 
@@ -21,18 +22,12 @@ namespace flexmap::eval {
 
 namespace {
 
-std::string join(const std::vector<std::string>& items) {
-  std::string out;
-  for (const auto& c : items) out += (out.empty() ? "" : ",") + c;
-  return out;
-}
-
 // Classes and bev_range of one file against the options.
 void check_meta(const ResultMeta& meta, const std::string& source, const EvalOptions& options,
                 const std::vector<double>& bev_range) {
   if (meta.classes != options.classes()) {
-    throw input_error(source + ": meta.classes",
-                      "[" + join(meta.classes) + "] differ from eval.classes [" + join(options.classes()) + "]");
+    throw input_error(source + ": meta.classes", "[" + join(meta.classes, ",") + "] differ from eval.classes [" +
+                                                     join(options.classes(), ",") + "]");
   }
   for (size_t i = 0; i < 4; ++i) {
     if (std::abs(meta.bev_range[i] - bev_range[i]) > 1e-9) {

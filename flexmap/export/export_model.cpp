@@ -10,6 +10,7 @@
 
 #include "flexmap/core/atomic_file.h"
 #include "flexmap/core/error.h"
+#include "flexmap/core/text.h"
 #include "flexmap/export/traced_module.h"
 #include "flexmap/inference/predict.h"
 
@@ -230,7 +231,7 @@ LoadedExport load_export(const std::string& path, const torch::Device& device) {
     out.module = torch::jit::load(path, device, extra);
   } catch (const c10::Error& e) {
     const std::string what = e.what_without_backtrace();
-    throw input_error(path, "cannot load the TorchScript model: " + what.substr(0, what.find('\n')));
+    throw input_error(path, "cannot load the TorchScript model: " + first_line(what));
   } catch (const std::exception& e) {
     throw input_error(path, std::string("cannot load the TorchScript model: ") + e.what());
   }

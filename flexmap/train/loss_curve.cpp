@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "flexmap/core/error.h"
+#include "flexmap/eval/axis_ticks.h"
 #include "flexmap/eval/drawing.h"
 
 namespace flexmap::train {
@@ -41,18 +42,27 @@ void write_loss_curve(const std::string& path, const std::vector<CurvePoint>& po
     y1 = std::max(y1, p.loss);
     for (const auto& kv : p.terms) y1 = std::max(y1, kv.second);
   }
-  y1 = std::max(y1 * 1.05, 1e-9);
+  // Round ticks: the value axis from 0 to the first tick at or above the largest value, the step
+  // axis over the logged steps with ticks at round steps inside them.
+  const eval::AxisTicks y_ticks = eval::round_ticks(0, std::max(y1, 1e-9), 5);
+  const eval::AxisTicks x_ticks = eval::round_ticks(x0, x1, 6, /*widen=*/false);
+  y1 = y_ticks.hi;
   const auto px = [&](double x, double y) {
     return cv::Point(left + static_cast<int>((x - x0) / (x1 - x0) * (w - left - right)),
                      h - bottom - static_cast<int>(y / y1 * (h - top - bottom)));
   };
   const auto font = cv::FONT_HERSHEY_SIMPLEX;
-  for (int i = 0; i <= 5; ++i) {
-    const double y = y1 * i / 5.0, x = x0 + (x1 - x0) * i / 5.0;
+  for (size_t i = 0; i < y_ticks.values.size(); ++i) {
+    const double y = y_ticks.values[i];
     cv::line(img, px(x0, y), px(x1, y), cv::Scalar(230, 230, 230), 1);
-    cv::putText(img, fmt::format("{:.2f}", y), cv::Point(5, px(x0, y).y + 4), font, 0.4, cv::Scalar(60, 60, 60), 1);
-    cv::putText(img, fmt::format("{:.0f}", x), cv::Point(px(x, 0).x - 15, h - bottom + 18), font, 0.4,
-                cv::Scalar(60, 60, 60), 1);
+    cv::putText(img, y_ticks.labels[i], cv::Point(5, px(x0, y).y + 4), font, 0.4, cv::Scalar(60, 60, 60), 1);
+  }
+  for (size_t i = 0; i < x_ticks.values.size(); ++i) {
+    const int at = px(x_ticks.values[i], 0).x;
+    cv::line(img, cv::Point(at, h - bottom), cv::Point(at, h - bottom + 4), cv::Scalar(60, 60, 60), 1);
+    const int width = cv::getTextSize(x_ticks.labels[i], font, 0.4, 1, nullptr).width;
+    cv::putText(img, x_ticks.labels[i], cv::Point(at - width / 2, h - bottom + 18), font, 0.4, cv::Scalar(60, 60, 60),
+                1);
   }
   cv::rectangle(img, px(x0, y1), px(x1, 0), cv::Scalar(0, 0, 0), 1);
   for (size_t i = 1; i < pts.size(); ++i) {

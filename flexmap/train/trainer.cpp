@@ -1,6 +1,5 @@
 #include "flexmap/train/trainer.h"
-
-#include <sys/resource.h>
+#include "flexmap/core/memory_usage.h"
 
 #include <chrono>
 #include <cmath>
@@ -27,11 +26,7 @@ using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-double peak_rss_gib() {
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
-  return static_cast<double>(ru.ru_maxrss) / (1024.0 * 1024.0);  // ru_maxrss is in KiB on Linux
-}
+double peak_rss_gib() { return peak_resident_mib() / 1024.0; }
 
 }  // namespace
 

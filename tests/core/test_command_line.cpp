@@ -79,3 +79,10 @@ TEST_CASE("positive integers and lists of them parse or are usage errors naming 
   }
   CHECK_THROWS_WITH(parse("1,2").positive("vis"), Catch::Contains("--vis: expected one positive integer, got '1,2'"));
 }
+
+TEST_CASE("lists of names split at commas, empty items left out", "[core][cli]") {
+  auto parse = [](const std::string& vis) { return CommandLine::parse(kSpec, {"--config", "c.yaml", "--vis", vis}); };
+  CHECK(parse("front,all6").list("vis") == std::optional<std::vector<std::string>>({"front", "all6"}));
+  CHECK(parse(",front,,back,").list("vis") == std::optional<std::vector<std::string>>({"front", "back"}));
+  CHECK_FALSE(CommandLine::parse(kSpec, {"--config", "c.yaml"}).list("vis"));
+}

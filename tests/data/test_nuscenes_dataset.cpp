@@ -104,9 +104,9 @@ TEST_CASE("the nuScenes reader reproduces the generator's poses, intrinsics, ima
     }
     INFO("worst mean abs difference " << worst_mean << ", worst pixel " << worst_image
                                       << "; views with the same pieces " << same << " of " << views);
-    CHECK(worst_mean < 4.0);        // of 255 (measured: docs/datasets.md)
+    CHECK(worst_mean < 4.0);        // of 255 (measured: docs/experiments/dataset_speed.md)
     CHECK(same * 10 >= views * 8);  // measured: 32 of 36 (train) and 18 of 18 (val)
-    // GT geometry to 1e-3 m; beyond it only the grazing fragments (measured: docs/datasets.md).
+    // GT geometry to 1e-3 m; beyond it only the grazing fragments (measured: docs/experiments/dataset_speed.md).
     CHECK(agreement.over * 100 <= agreement.points);
     CHECK(agreement.worst < world.gt().min_piece_length());
     WARN("split " << split_name(split) << ": " << agreement.over << " of " << agreement.points

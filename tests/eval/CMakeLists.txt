@@ -11,5 +11,6 @@ flexmap_test(eval
   test_miou.cpp
   test_scene_map.cpp
   test_report.cpp
+  test_axis_ticks.cpp
   test_drawing.cpp
 )

@@ -1,0 +1,24 @@
+#include <cstring>
+#include <memory>
+
+#include "flexmap/core/memory_usage.h"
+#include "support/catch.h"
+
+TEST_CASE("resident memory and its peak follow a touched allocation", "[core][memory]") {
+  const double before = flexmap::resident_mib();
+  REQUIRE(before > 0);
+  CHECK(flexmap::peak_resident_mib() >= before);
+  constexpr size_t kMib = 128;
+  {
+    std::unique_ptr<char[]> block(new char[kMib << 20]);
+    std::memset(block.get(), 1, kMib << 20);  // touched: resident
+    CHECK(flexmap::resident_mib() >= before + 0.9 * kMib);
+    CHECK(flexmap::peak_resident_mib() >= before + 0.9 * kMib);
+  }
+  // A new peak period starts at what is resident now (the allocator may keep the freed block).
+  if (flexmap::reset_peak_resident()) {
+    CHECK(flexmap::peak_resident_mib() <= flexmap::resident_mib() + 8);
+  } else {
+    WARN("/proc/self/clear_refs refused the reset: the peak period was not checked");
+  }
+}
