@@ -15,13 +15,13 @@
 
 #include <torch/cuda.h>
 
-#include "flexmap/app/app.h"
-#include "flexmap/app/env_info.h"
-#include "flexmap/app/experiment_config.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/memory_usage.h"
 #include "flexmap/core/text.h"
-#include "flexmap/export/inference_model.h"
+#include "flexmap/deploy/inference_model.h"
+#include "flexmap/experiment/app.h"
+#include "flexmap/experiment/env_info.h"
+#include "flexmap/experiment/experiment_config.h"
 #include "flexmap/inference/predict.h"
 #include "flexmap/model/autocast.h"
 #include "flexmap/model/flexmap.h"
@@ -29,6 +29,7 @@
 namespace {
 
 using namespace flexmap;
+using namespace flexmap::experiment;
 using Clock = std::chrono::steady_clock;
 
 void sync(const torch::Device& d) {
@@ -97,15 +98,15 @@ int run_bench(AppContext& ctx) {
                       paper ? "configs/_base_/model/flexmap_paper.yaml" : "configs/_base_/model/flexmap_tiny.yaml",
                       {"run.name=bench", "model.geometry.random_weights=true"})  // timing only
                       .options;
-    export_::ExportSettings settings;
+    deploy::ExportSettings settings;
     settings.height = paper ? 294 : 112;
     settings.width = paper ? 518 : 196;
     for (const torch::Device& device : devices) {
       const std::string dev = device.str();
-      std::optional<export_::InferenceModel> exported;
+      std::optional<deploy::InferenceModel> exported;
       model::FlexMap net{nullptr};
       if (model_path) {
-        exported = export_::InferenceModel::open(*model_path, config.model(), settings, device);
+        exported = deploy::InferenceModel::open(*model_path, config.model(), settings, device);
         if (!exported->exported()) {
           throw usage_error("--model: " + *model_path +
                             " is not an exported model (benchmark checkpoints with --preset)");
@@ -118,12 +119,12 @@ int run_bench(AppContext& ctx) {
         net->eval();
         net->set_bf16(device.is_cuda(), false);  // eval.bf16 on CUDA: the geometry transformer in bf16
       }
-      std::vector<export_::ExportTarget> targets;
+      std::vector<deploy::ExportTarget> targets;
       for (const int64_t t : frames) {
         for (const int64_t v : views) targets.push_back({v, t});
       }
       if (model_path) targets = settings.targets;
-      for (const export_::ExportTarget& target : targets) {
+      for (const deploy::ExportTarget& target : targets) {
         const auto images = torch::rand({1, target.views * target.frames, 3, settings.height, settings.width},
                                         torch::TensorOptions().device(device));
         const auto ids = model::time_major_ids(target.views, target.frames);
@@ -180,5 +181,5 @@ int main(int argc, char** argv) {
                   {"repeats", "N", "timed runs after the warm-up (default 3)", false},
                   {"warmup", "N", "untimed runs first (default 1; 3 for an exported model)", false},
                   {"model", "FILE", "benchmark an exported model instead (its configurations)", false}};
-  return flexmap::run_app(spec, argc, argv, run_bench);
+  return flexmap::experiment::run_app(spec, argc, argv, run_bench);
 }

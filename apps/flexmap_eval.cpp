@@ -14,25 +14,26 @@
 #include <spdlog/spdlog.h>
 #include <opencv2/imgcodecs.hpp>
 
-#include "flexmap/app/app.h"
-#include "flexmap/app/distributed_setup.h"
 #include "flexmap/core/error.h"
-#include "flexmap/core/state_dict.h"
 #include "flexmap/core/text.h"
-#include "flexmap/eval/drawing.h"
-#include "flexmap/eval/ego_predictions.h"
-#include "flexmap/eval/evaluator.h"
-#include "flexmap/eval/pictures.h"
-#include "flexmap/eval/report.h"
-#include "flexmap/eval/result_file.h"
+#include "flexmap/evaluation/drawing.h"
+#include "flexmap/evaluation/ego_predictions.h"
+#include "flexmap/evaluation/evaluator.h"
+#include "flexmap/evaluation/pictures.h"
+#include "flexmap/evaluation/report.h"
+#include "flexmap/evaluation/result_file.h"
+#include "flexmap/experiment/app.h"
+#include "flexmap/experiment/distributed_setup.h"
 #include "flexmap/inference/model_evaluation.h"
+#include "flexmap/io/state_dict.h"
 #include "flexmap/model/flexmap.h"
-#include "flexmap/train/checkpoint.h"
+#include "flexmap/training/checkpoint.h"
 
 namespace {
 
 using namespace flexmap;
-using namespace flexmap::eval;
+using namespace flexmap::experiment;
+using namespace flexmap::evaluation;
 
 std::string join_numbers(const std::vector<double>& v) {
   std::string s;
@@ -82,10 +83,10 @@ int run_checkpoint(AppContext& ctx, const std::string& checkpoint) {
   model::FlexMap net(opts.model());
   const std::string device = rank_device(opts.run().device(), ctx.dist);
   net->to(torch::Device(device));
-  const std::string file = train::model_file(checkpoint);
-  LoadOptions lo;
+  const std::string file = training::model_file(checkpoint);
+  io::LoadOptions lo;
   lo.strict = true;
-  load_state_dict(*net, file, lo);
+  io::load_state_dict(*net, file, lo);
   spdlog::info("model weights from {}", file);
   const auto comm = connect_ranks(opts, ctx.dist, device);
   inference::evaluate_model(net, opts.data(), opts.eval(), eo, ctx.work_dir, comm.get());
@@ -190,6 +191,6 @@ int main(int argc, char** argv) {
       {"configs", "LIST", "camera configurations to evaluate, comma separated (default eval.camera_configs)", false},
       {"vis", "N", "write pictures for the first N samples of each configuration", false},
       {"nproc", "N", "with --checkpoint: N processes on this host share the samples (docs/distributed.md)", false}};
-  if (const auto code = flexmap::launch_if_requested(spec.name, argc, argv)) return *code;
-  return flexmap::run_app(spec, argc, argv, run_eval);
+  if (const auto code = flexmap::experiment::launch_if_requested(spec.name, argc, argv)) return *code;
+  return flexmap::experiment::run_app(spec, argc, argv, run_eval);
 }

@@ -5,17 +5,18 @@
 
 #include <spdlog/spdlog.h>
 
-#include "flexmap/app/app.h"
-#include "flexmap/app/export_settings.h"
 #include "flexmap/core/error.h"
-#include "flexmap/core/state_dict.h"
-#include "flexmap/export/export_model.h"
+#include "flexmap/deploy/export_model.h"
+#include "flexmap/experiment/app.h"
+#include "flexmap/experiment/export_settings.h"
+#include "flexmap/io/state_dict.h"
 #include "flexmap/model/flexmap.h"
-#include "flexmap/train/checkpoint.h"
+#include "flexmap/training/checkpoint.h"
 
 namespace {
 
 using namespace flexmap;
+using namespace flexmap::experiment;
 
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -32,7 +33,7 @@ int run_export(AppContext& ctx) {
   if (cli.value("camera-config") && cli.value("views")) {
     throw usage_error("--camera-config and --views are exclusive (see flexmap_export --help)");
   }
-  export_::ExportSettings s = export_settings(opts);
+  deploy::ExportSettings s = export_settings(opts);
   std::vector<int64_t> views;
   if (const auto v = cli.positive_list("views")) {
     views = *v;
@@ -68,17 +69,17 @@ int run_export(AppContext& ctx) {
 
   model::FlexMap net(opts.model());
   net->to(torch::Device(opts.run().device()));
-  const std::string file = train::model_file(*checkpoint);
-  LoadOptions lo;
+  const std::string file = training::model_file(*checkpoint);
+  io::LoadOptions lo;
   lo.strict = true;
-  load_state_dict(*net, file, lo);
+  io::load_state_dict(*net, file, lo);
   spdlog::info("model weights from {}", file);
   for (const auto& t : s.targets) {
     spdlog::info("tracing {}: images [1, {}, 3, {}, {}] (V={}, T={})", t.method(), t.views * t.frames, s.height,
                  s.width, t.views, t.frames);
   }
-  torch::jit::Module module = export_::export_model(net, s);
-  export_::save_export(module, export_::export_metadata(net, s), out);
+  torch::jit::Module module = deploy::export_model(net, s);
+  deploy::save_export(module, deploy::export_metadata(net, s), out);
   spdlog::info("exported model: {} (checked against the eager model to {})", out,
                s.bf16 ? "2e-2, bf16 weights" : "1e-4");
   std::printf("exported model: %s\n", out.c_str());
@@ -100,5 +101,5 @@ int main(int argc, char** argv) {
       {"views", "LIST", "numbers of views to export, comma separated (instead of --camera-config)", false},
       {"frames", "LIST", "numbers of frames T to export, comma separated (default: export.num_frames)", false},
       {"image", "HxW", "model input size (default: data.image_size)", false}};
-  return flexmap::run_app(spec, argc, argv, run_export);
+  return flexmap::experiment::run_app(spec, argc, argv, run_export);
 }

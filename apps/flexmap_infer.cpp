@@ -6,20 +6,21 @@
 #include <spdlog/spdlog.h>
 #include <opencv2/imgproc.hpp>
 
-#include "flexmap/app/app.h"
-#include "flexmap/app/export_settings.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/text.h"
-#include "flexmap/data/dataset_factory.h"
-#include "flexmap/eval/drawing.h"
-#include "flexmap/eval/result_file.h"
-#include "flexmap/export/inference_model.h"
+#include "flexmap/data/registry/dataset_factory.h"
+#include "flexmap/deploy/inference_model.h"
+#include "flexmap/evaluation/drawing.h"
+#include "flexmap/evaluation/result_file.h"
+#include "flexmap/experiment/app.h"
+#include "flexmap/experiment/export_settings.h"
 #include "flexmap/inference/image_tensor.h"
 #include "flexmap/inference/predict.h"
 
 namespace {
 
 using namespace flexmap;
+using namespace flexmap::experiment;
 namespace fs = std::filesystem;
 
 // --images: a folder (its image files sorted by name) or a comma-separated list of files.
@@ -41,25 +42,25 @@ std::vector<std::string> image_paths(const std::string& arg) {
 }
 
 struct Outputs {
-  eval::ResultFile predictions, ground_truth;
+  evaluation::ResultFile predictions, ground_truth;
   std::vector<std::pair<std::string, cv::Mat>> pictures;  // file name, BGR picture
 };
 
 // One run's frames of the latest time step: predictions, and the drawings against `gt` (its
 // frames carry the camera for the overlay, or none).
-void add_run(const export_::ExportOutputs& out, const std::vector<eval::ResultFrame>& gt,
-             const std::vector<cv::Mat>& images, const eval::DrawSettings& ds, Outputs& o) {
+void add_run(const deploy::ExportOutputs& out, const std::vector<evaluation::ResultFrame>& gt,
+             const std::vector<cv::Mat>& images, const evaluation::DrawSettings& ds, Outputs& o) {
   for (size_t v = 0; v < gt.size(); ++v) {
-    eval::ResultFrame pred;
+    evaluation::ResultFrame pred;
     pred.sample = gt[v].sample;
     pred.view = gt[v].view;
-    pred.elements = export_::view_elements(out, static_cast<int64_t>(v));
+    pred.elements = deploy::view_elements(out, static_cast<int64_t>(v));
     const std::string stem = gt[v].sample + "_" + gt[v].view;
-    o.pictures.emplace_back(stem + "_bev.png", eval::draw_bev_view(gt[v], &pred, ds));
+    o.pictures.emplace_back(stem + "_bev.png", evaluation::draw_bev_view(gt[v], &pred, ds));
     if (gt[v].camera) {
       cv::Mat bgr;
       cv::cvtColor(images[v], bgr, cv::COLOR_RGB2BGR);
-      o.pictures.emplace_back(stem + "_cam.png", eval::draw_camera_view(gt[v], &pred, bgr, ds));
+      o.pictures.emplace_back(stem + "_cam.png", evaluation::draw_camera_view(gt[v], &pred, bgr, ds));
     }
     o.predictions.frames.push_back(std::move(pred));
   }
@@ -89,12 +90,12 @@ int run_infer(AppContext& ctx) {
     }
     names = it->second;
   }
-  const export_::ExportTarget target{static_cast<int64_t>(names.size()),
-                                     cli.positive("frames").value_or(opts.export_options().num_frames())};
-  const export_::ExportSettings defaults = export_settings(opts);
-  export_::InferenceModel model =
-      export_::InferenceModel::open(*model_path, opts.model(), defaults, torch::Device(opts.run().device()));
-  const export_::ExportSettings& s = model.settings();
+  const deploy::ExportTarget target{static_cast<int64_t>(names.size()),
+                                    cli.positive("frames").value_or(opts.export_options().num_frames())};
+  const deploy::ExportSettings defaults = export_settings(opts);
+  deploy::InferenceModel model =
+      deploy::InferenceModel::open(*model_path, opts.model(), defaults, torch::Device(opts.run().device()));
+  const deploy::ExportSettings& s = model.settings();
   spdlog::info("{} model {}: V={} T={}, input {}x{}", model.exported() ? "exported" : "eager", *model_path,
                target.views, target.frames, s.height, s.width);
   const std::string out_dir = cli.value("out").value_or(ctx.work_dir);
@@ -104,7 +105,7 @@ int run_infer(AppContext& ctx) {
     f->meta.bev_range = s.bev_range;
     f->meta.classes = s.classes;
   }
-  eval::DrawSettings ds;
+  evaluation::DrawSettings ds;
   ds.classes = s.classes;
   ds.bev_range = s.bev_range;
   ds.score_threshold = opts.eval().score_threshold();
@@ -123,9 +124,9 @@ int run_infer(AppContext& ctx) {
       inference::copy_image(rgb, images[0][i], paths[static_cast<size_t>(i)]);
       if (i >= frames - target.views) latest.push_back(rgb);
     }
-    std::vector<eval::ResultFrame> gt;  // no GT, no calibration: BEV drawings only
+    std::vector<evaluation::ResultFrame> gt;  // no GT, no calibration: BEV drawings only
     for (const std::string& n : names) {
-      eval::ResultFrame g;
+      evaluation::ResultFrame g;
       g.sample = "images";
       g.view = n;
       gt.push_back(std::move(g));
@@ -155,7 +156,7 @@ int run_infer(AppContext& ctx) {
         }
         latest = std::move(sample);
       }
-      std::vector<eval::ResultFrame> gt;
+      std::vector<evaluation::ResultFrame> gt;
       std::vector<cv::Mat> pictures;
       for (const auto& view : latest.views) {
         gt.push_back(inference::ground_truth_frame(latest, view));
@@ -165,10 +166,10 @@ int run_infer(AppContext& ctx) {
       ++done;
     }
     if (done == 0) throw usage_error("--samples: no val sample has " + std::to_string(target.frames) + " frames");
-    eval::write_result_file(out_dir + "/ground_truth.json", o.ground_truth, eval::FileKind::kGroundTruth);
+    evaluation::write_result_file(out_dir + "/ground_truth.json", o.ground_truth, evaluation::FileKind::kGroundTruth);
   }
-  eval::write_result_file(out_dir + "/predictions.json", o.predictions, eval::FileKind::kPredictions);
-  for (const auto& [name, picture] : o.pictures) eval::write_png(out_dir + "/" + name, picture);
+  evaluation::write_result_file(out_dir + "/predictions.json", o.predictions, evaluation::FileKind::kPredictions);
+  for (const auto& [name, picture] : o.pictures) evaluation::write_png(out_dir + "/" + name, picture);
   std::printf("predictions: %s/predictions.json (%zu view frames)\ndrawings:    %s/*.png (%zu)\n", out_dir.c_str(),
               o.predictions.frames.size(), out_dir.c_str(), o.pictures.size());
   return 0;
@@ -189,5 +190,5 @@ int main(int argc, char** argv) {
       {"views", "N", "with --images: N views named view0.. (instead of --camera-config)", false},
       {"frames", "T", "frames per view (default: export.num_frames)", false},
       {"out", "DIR", "output folder (default: the work dir)", false}};
-  return flexmap::run_app(spec, argc, argv, run_infer);
+  return flexmap::experiment::run_app(spec, argc, argv, run_infer);
 }

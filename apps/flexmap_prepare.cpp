@@ -10,26 +10,27 @@
 
 #include <spdlog/spdlog.h>
 
-#include "flexmap/app/app.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/progress.h"
 #include "flexmap/data/av2/av2_dataset.h"
 #include "flexmap/data/av2/av2_preflight.h"
 #include "flexmap/data/nuscenes/nuscenes_dataset.h"
 #include "flexmap/data/nuscenes/preflight.h"
-#include "flexmap/eval/result_file.h"
+#include "flexmap/evaluation/result_file.h"
+#include "flexmap/experiment/app.h"
 #include "flexmap/inference/predict.h"
 
 namespace {
 
 using namespace flexmap;
+using namespace flexmap::experiment;
 namespace fs = std::filesystem;
 
 // The val split's GT of every configured camera at the evaluation's point count, as a result
 // file; `image(i, v)` is the image file of view v of sample i.
 void write_ground_truth(const data::Dataset& dataset, const std::function<std::string(int64_t, size_t)>& image,
                         const std::string& path) {
-  eval::ResultFile file;
+  evaluation::ResultFile file;
   file.meta.bev_range = dataset.options().gt().bev_range();
   const std::string folder = fs::path(path).parent_path().string();
   ProgressOptions po;
@@ -41,14 +42,14 @@ void write_ground_truth(const data::Dataset& dataset, const std::function<std::s
     request.num_points = dataset.options().gt().eval_num_points();
     const data::Sample sample = dataset.sample(i, request);
     for (size_t v = 0; v < sample.views.size(); ++v) {
-      eval::ResultFrame frame = inference::ground_truth_frame(sample, sample.views[v]);
+      evaluation::ResultFrame frame = inference::ground_truth_frame(sample, sample.views[v]);
       frame.image = fs::relative(fs::absolute(image(i, v)), fs::absolute(folder)).generic_string();
       file.frames.push_back(std::move(frame));
     }
     progress.advance();
   }
   progress.finish();
-  eval::write_result_file(path, file, eval::FileKind::kGroundTruth);
+  evaluation::write_result_file(path, file, evaluation::FileKind::kGroundTruth);
 }
 
 [[noreturn]] void fail_with(const std::vector<data::Problem>& problems, const std::string& root) {

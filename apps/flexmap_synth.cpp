@@ -7,7 +7,6 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "flexmap/app/app.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/text.h"
 #include "flexmap/data/synthetic/av2_writer.h"
@@ -15,10 +14,12 @@
 #include "flexmap/data/synthetic/sample_drawing.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
 #include "flexmap/data/synthetic/synthetic_factory.h"
+#include "flexmap/experiment/app.h"
 
 namespace {
 
 using namespace flexmap;
+using namespace flexmap::experiment;
 using namespace flexmap::data::synthetic;
 
 int64_t parse_count(const std::string& text, const std::string& option) {

@@ -10,19 +10,20 @@
 
 #include <spdlog/spdlog.h>
 
-#include "flexmap/app/app.h"
-#include "flexmap/app/distributed_setup.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/stop_signal.h"
 #include "flexmap/core/work_dir_lock.h"
+#include "flexmap/experiment/app.h"
+#include "flexmap/experiment/distributed_setup.h"
 #include "flexmap/inference/model_evaluation.h"
-#include "flexmap/train/loss_curve.h"
-#include "flexmap/train/train_hooks.h"
-#include "flexmap/train/trainer.h"
+#include "flexmap/training/loss_curve.h"
+#include "flexmap/training/train_hooks.h"
+#include "flexmap/training/trainer.h"
 
 namespace {
 
 using namespace flexmap;
+using namespace flexmap::experiment;
 
 int run_train(AppContext& ctx) {
   const ExperimentOptions& opts = ctx.config->options;
@@ -36,7 +37,7 @@ int run_train(AppContext& ctx) {
   auto to = trainer_options(opts);
   to.device = rank_device(to.device, ctx.dist);
   const auto comm = connect_ranks(opts, ctx.dist, to.device);
-  train::Trainer trainer(to, ctx.work_dir, resolved_config_yaml(opts), comm);
+  training::Trainer trainer(to, ctx.work_dir, resolved_config_yaml(opts), comm);
   if (cli.flag("resume") && !trainer.resume()) {
     throw usage_error("--resume: no checkpoint in " + trainer.checkpoints_dir());
   }
@@ -44,7 +45,7 @@ int run_train(AppContext& ctx) {
   const int64_t until = cli.positive("max-iters").value_or(0);
   const bool evaluate = !cli.flag("no-eval");
   if (evaluate)
-    trainer.register_hook(std::make_shared<train::EvalHook>([&](int64_t step, const std::string& folder) {
+    trainer.register_hook(std::make_shared<training::EvalHook>([&](int64_t step, const std::string& folder) {
       auto eo = inference::model_eval_options(opts.eval(), opts.eval().camera_configs());
       eo.settings = {{"config", cli.config_file() + " (resolved: " + ctx.work_dir + "/config.yaml)"},
                      {"checkpoint", folder},
@@ -58,8 +59,8 @@ int run_train(AppContext& ctx) {
   const std::string log = ctx.work_dir + "/train_log.jsonl";
   const std::string curve = ctx.work_dir + "/loss_curve.png";
   if (std::filesystem::exists(log)) {
-    train::write_loss_curve(curve, train::read_loss_log(log, train::is_headline_term),
-                            "FlexMap training loss (" + opts.run().name() + ")");
+    training::write_loss_curve(curve, training::read_loss_log(log, training::is_headline_term),
+                               "FlexMap training loss (" + opts.run().name() + ")");
   }
   if (const int signal = trainer.stopped_by()) {
     std::printf("\nflexmap_train stopped by %s at step %lld\n  checkpoint: %s\n  continue with --resume\n",
@@ -91,6 +92,6 @@ int main(int argc, char** argv) {
       {"no-eval", "", "skip the evaluation hook (periodic and final)", false},
       {"nproc", "N", "start N processes on this host, one rank each (docs/distributed.md)", false}};
   // --nproc: this process only launches the ranks (each then runs the lines below).
-  if (const auto code = flexmap::launch_if_requested(spec.name, argc, argv)) return *code;
-  return flexmap::run_app(spec, argc, argv, run_train);
+  if (const auto code = flexmap::experiment::launch_if_requested(spec.name, argc, argv)) return *code;
+  return flexmap::experiment::run_app(spec, argc, argv, run_train);
 }

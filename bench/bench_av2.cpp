@@ -25,17 +25,17 @@
 #include "bench/bench_args.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/memory_usage.h"
-#include "flexmap/data/av2/arrow_reader.h"
-#include "flexmap/data/av2/arrow_writer.h"
 #include "flexmap/data/av2/av2_gt.h"
 #include "flexmap/data/av2/av2_index.h"
 #include "flexmap/data/av2/av2_map_gt.h"
 #include "flexmap/data/av2/log_reader.h"
 #include "flexmap/data/av2/log_views.h"
-#include "flexmap/data/av2/lz4_frame.h"
 #include "flexmap/data/av2/map_archive.h"
 #include "flexmap/data/synthetic/sample_drawing.h"
 #include "flexmap/geometry/gt_pipeline.h"
+#include "flexmap/io/arrow/arrow_reader.h"
+#include "flexmap/io/arrow/arrow_writer.h"
+#include "flexmap/io/lz4_frame.h"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -65,7 +65,7 @@ int bench_log(int argc, char** argv) {
   fs::copy(src + "/calibration", dir + "/calibration", fs::copy_options::recursive);
   fs::copy(src + "/map", dir + "/map", fs::copy_options::recursive);
   fs::copy_file(src + "/city_SE3_egovehicle.feather", dir + "/city_SE3_egovehicle.feather");
-  const PoseTrack poses = PoseTrack::from_table(read_arrow_file(dir + "/city_SE3_egovehicle.feather"));
+  const PoseTrack poses = PoseTrack::from_table(io::arrow::read_arrow_file(dir + "/city_SE3_egovehicle.feather"));
   const int64_t t0 = poses.timestamps().front(), t1 = poses.timestamps().back();
   int64_t sweeps = 0, images = 0;
   for (int64_t t = t0; t <= t1; t += 100000000, ++sweeps)
@@ -111,14 +111,14 @@ int bench_log(int argc, char** argv) {
 }
 
 // Mean seconds of one parse of `bytes`.
-double read_seconds(const std::string& bytes, const std::string& name, int repeat, Table& t) {
+double read_seconds(const std::string& bytes, const std::string& name, int repeat, io::arrow::Table& t) {
   const auto start = Clock::now();
   for (int i = 0; i < repeat; ++i)
-    t = parse_arrow_file(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), name);
+    t = io::arrow::parse_arrow_file(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), name);
   return seconds_since(start) / repeat;
 }
 
-size_t decoded_bytes(const Table& t) {
+size_t decoded_bytes(const io::arrow::Table& t) {
   size_t n = 0;
   for (const auto& c : t.columns()) n += c.values().size() + c.validity().size();
   return n;
@@ -128,7 +128,7 @@ int bench_picture(int argc, char** argv) {
   const std::string log = fixture_log(argc, argv);
   const std::string out = bench::arg(argc, argv, "out", "docs/av2_fixture_gt.png");
   const size_t k = static_cast<size_t>(std::stoll(bench::arg(argc, argv, "pose", "902")));
-  const PoseTrack poses = PoseTrack::from_table(read_arrow_file(log + "/city_SE3_egovehicle.feather"));
+  const PoseTrack poses = PoseTrack::from_table(io::arrow::read_arrow_file(log + "/city_SE3_egovehicle.feather"));
   if (k >= poses.timestamps().size())
     throw usage_error("--pose must be below " + std::to_string(poses.timestamps().size()));
   const Calibration calib = Calibration::load(log);
@@ -153,7 +153,7 @@ int bench_arrow(int argc, char** argv) {
   const int repeat = std::stoi(bench::arg(argc, argv, "repeat", "300"));
   std::ifstream in(file, std::ios::binary);
   const std::string bytes{std::istreambuf_iterator<char>(in), {}};
-  Table t;
+  io::arrow::Table t;
   const double read_s = read_seconds(bytes, file, repeat, t);
   const size_t decoded = decoded_bytes(t);
   std::printf(
@@ -172,25 +172,26 @@ int bench_arrow(int argc, char** argv) {
     x[static_cast<size_t>(i)] = std::round(5000.0 + 0.01 * static_cast<double>(i)) / 100;
     y[static_cast<size_t>(i)] = static_cast<double>(i % 1000);
   }
-  Table big("big");
-  big.add(Column::integers("timestamp_ns", ColumnType::kInt64, ts))
-      .add(Column::floats("tx_m", ColumnType::kFloat64, x))
-      .add(Column::floats("ty_m", ColumnType::kFloat64, y));
-  const std::string big_bytes = serialize_arrow_file(big);
+  io::arrow::Table big("big");
+  big.add(io::arrow::Column::integers("timestamp_ns", io::arrow::ColumnType::kInt64, ts))
+      .add(io::arrow::Column::floats("tx_m", io::arrow::ColumnType::kFloat64, x))
+      .add(io::arrow::Column::floats("ty_m", io::arrow::ColumnType::kFloat64, y));
+  const std::string big_bytes = io::arrow::serialize_arrow_file(big);
   const int big_repeat = std::max(3, repeat / 30);
   const double big_s = read_seconds(big_bytes, "big", big_repeat, t);
   const size_t big_decoded = decoded_bytes(t);
   std::vector<std::string> frames;
   std::vector<size_t> sizes;
   for (const auto& c : big.columns()) {
-    frames.push_back(lz4_frame_compress(c.values().data(), c.values().size()));
+    frames.push_back(io::lz4_frame_compress(c.values().data(), c.values().size()));
     sizes.push_back(c.values().size());
   }
   std::vector<uint8_t> out(*std::max_element(sizes.begin(), sizes.end()));
   auto start = Clock::now();
   for (int i = 0; i < big_repeat; ++i) {
     for (size_t k = 0; k < frames.size(); ++k) {
-      lz4_frame_decompress(reinterpret_cast<const uint8_t*>(frames[k].data()), frames[k].size(), out.data(), sizes[k]);
+      io::lz4_frame_decompress(reinterpret_cast<const uint8_t*>(frames[k].data()), frames[k].size(), out.data(),
+                               sizes[k]);
     }
   }
   const double lz4_s = seconds_since(start) / big_repeat;

@@ -34,16 +34,17 @@
 #include <torch/torch.h>
 
 #include "bench_args.h"
-#include "flexmap/app/experiment_config.h"
 #include "flexmap/distributed/communicator.h"
 #include "flexmap/distributed/environment.h"
 #include "flexmap/distributed/gradient_buckets.h"
 #include "flexmap/distributed/launcher.h"
+#include "flexmap/experiment/experiment_config.h"
 #include "flexmap/model/flexmap.h"
 
 namespace {
 
 using namespace flexmap;
+using namespace flexmap::experiment;
 using bench::arg;
 using Clock = std::chrono::steady_clock;
 

@@ -30,15 +30,15 @@
 
 #include "flexmap/core/memory_usage.h"
 #include "flexmap/core/threading/runtime_env.h"
-#include "flexmap/eval/evaluator.h"
-#include "flexmap/eval/report.h"
-#include "flexmap/eval/result_file.h"
+#include "flexmap/evaluation/evaluator.h"
+#include "flexmap/evaluation/report.h"
+#include "flexmap/evaluation/result_file.h"
 #include "flexmap/geometry/polyline.h"
 
 namespace {
 
 using namespace flexmap;
-using namespace flexmap::eval;
+using namespace flexmap::evaluation;
 
 // A random polyline of 4 vertices, 5 - 40 m long, inside +-28 m, resampled to `points` points.
 geometry::Polyline random_line(std::mt19937& rng, int64_t points = 100) {

@@ -17,13 +17,14 @@
 #include <torch/torch.h>
 
 #include "bench_args.h"
-#include "flexmap/app/experiment_config.h"
 #include "flexmap/core/threading/runtime_env.h"
+#include "flexmap/experiment/experiment_config.h"
 #include "flexmap/model/flexmap.h"
 
 namespace {
 
 using namespace flexmap;
+using namespace flexmap::experiment;
 using bench::arg;
 using bench::has_flag;
 using bench::parse_list;

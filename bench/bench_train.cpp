@@ -23,19 +23,20 @@
 #include <torch/torch.h>
 
 #include "bench_args.h"
-#include "flexmap/app/env_info.h"
-#include "flexmap/app/experiment_config.h"
 #include "flexmap/core/memory_usage.h"
 #include "flexmap/core/threading/runtime_env.h"
 #include "flexmap/data/data_options.h"
+#include "flexmap/experiment/env_info.h"
+#include "flexmap/experiment/experiment_config.h"
 #include "flexmap/model/flexmap.h"
-#include "flexmap/train/batch_loader.h"
-#include "flexmap/train/trainer.h"
-#include "flexmap/train/training_loss.h"
+#include "flexmap/training/batch_loader.h"
+#include "flexmap/training/trainer.h"
+#include "flexmap/training/training_loss.h"
 
 namespace {
 
 using namespace flexmap;
+using namespace flexmap::experiment;
 using bench::arg;
 using bench::parse_list;
 using Clock = std::chrono::steady_clock;
@@ -61,9 +62,9 @@ int main(int argc, char** argv) {
     if (std::string(argv[i]) == "--set") overrides.push_back(argv[i + 1]);
   }
   const auto options = load_experiment_config(config, overrides).options;
-  train::Trainer trainer(trainer_options(options), "", "");  // the trainer's own step, timed
+  training::Trainer trainer(trainer_options(options), "", "");  // the trainer's own step, timed
   const auto& scenes = trainer.dataset().scenes();
-  const auto lo = train::loader_options(trainer.options(), *trainer.model());
+  const auto lo = training::loader_options(trainer.options(), *trainer.model());
   std::printf("bench_train: %s, image %lldx%lld, %lld frames per step, %d threads, %d steps per size\n", config.c_str(),
               static_cast<long long>(options.data().image_size()[0]),
               static_cast<long long>(options.data().image_size()[1]), static_cast<long long>(fpb), threads, steps);
@@ -80,7 +81,7 @@ int main(int argc, char** argv) {
     }
     const int64_t b = std::max<int64_t>(1, fpb / s);
     reset_peak_resident();
-    flexmap::reset_cuda_peak(trainer.options().device);
+    flexmap::experiment::reset_cuda_peak(trainer.options().device);
     double data_s = 0, step_s = 0, loss_s = 0, backward_s = 0, optimizer_s = 0;
     model::StageTimes stages;
     for (int i = 0; i <= steps; ++i) {  // i = 0 warms up
@@ -90,7 +91,7 @@ int main(int argc, char** argv) {
         plan.samples.push_back(scenes.scene_start(scene) + scenes.scene_length(scene) - 1);
       }
       const auto t0 = Clock::now();
-      const auto batch = train::build_batch(trainer.dataset(), plan, lo);
+      const auto batch = training::build_batch(trainer.dataset(), plan, lo);
       const double d = since(t0);
       const auto r = trainer.run_step(batch);
       if (i > 0) {
@@ -110,7 +111,7 @@ int main(int argc, char** argv) {
     std::printf("%4lld %4lld %4lld %10.3f %10.3f %10.2f %10.3f\n", static_cast<long long>(s), static_cast<long long>(b),
                 static_cast<long long>(plan.num_frames), data_s, step_s, static_cast<double>(b * s) / step_s,
                 peak_resident_mib() / 1024.0);
-    const double cuda_mib = flexmap::cuda_peak_mib(trainer.options().device);
+    const double cuda_mib = flexmap::experiment::cuda_peak_mib(trainer.options().device);
     std::printf(
         "     phases s: geometry %.3f fusion %.3f enhancer %.3f decoder %.3f loss %.3f backward %.3f "
         "clip+AdamW %.3f%s\n",

@@ -20,13 +20,13 @@
 #include <torch/cuda.h>
 #include <torch/torch.h>
 
-#include "flexmap/app/env_info.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/memory_usage.h"
-#include "flexmap/core/state_dict.h"
 #include "flexmap/core/threading/blas.h"
 #include "flexmap/core/threading/runtime_env.h"
-#include "flexmap/core/torch_zip.h"
+#include "flexmap/experiment/env_info.h"
+#include "flexmap/io/state_dict.h"
+#include "flexmap/io/torch_zip.h"
 #include "flexmap/model/autocast.h"
 #include "flexmap/model/vggt/aggregator.h"
 
@@ -111,7 +111,7 @@ void bench_forward(const std::vector<std::string>& args) {
   at::set_num_threads(threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency()));
   const auto blas = flexmap::threading::detect_blas();
   std::printf("threads %d, BLAS %s, tcmalloc %s\n", at::get_num_threads(), blas.library.c_str(),
-              flexmap::tcmalloc_loaded() ? "yes" : "no");
+              flexmap::experiment::tcmalloc_loaded() ? "yes" : "no");
   std::vector<std::string> presets =
       which == "both" ? std::vector<std::string>{"tiny", "1b"} : std::vector<std::string>{which};
   for (const auto& name : presets) {
@@ -124,11 +124,11 @@ void bench_forward(const std::vector<std::string>& args) {
     const flexmap::model::CudaBf16Autocast autocast(bf16);
     agg(images);  // warm-up
     sync();
-    flexmap::reset_cuda_peak(device_name);
+    flexmap::experiment::reset_cuda_peak(device_name);
     // fp32 on the CPU; on CUDA the precision of the forward (TFLOP/s -> GFLOP/s).
     auto roof_now = [&] {
-      return device.is_cuda() ? 1e3 * flexmap::measure_device_matmul_tflops(device_name, bf16)
-                              : flexmap::measure_matmul_gflops(2048, 2.0);
+      return device.is_cuda() ? 1e3 * flexmap::experiment::measure_device_matmul_tflops(device_name, bf16)
+                              : flexmap::experiment::measure_matmul_gflops(2048, 2.0);
     };
     const double roof_before = roof_now();
     const int runs = name == "tiny" ? std::max(repeats, 20) : repeats;
@@ -142,7 +142,7 @@ void bench_forward(const std::vector<std::string>& args) {
       best_cpu = std::min(best_cpu, cpu_s() - ca);
       total += dt;
     }
-    const double peak_mib = device.is_cuda() ? flexmap::cuda_peak_mib(device_name)
+    const double peak_mib = device.is_cuda() ? flexmap::experiment::cuda_peak_mib(device_name)
                                              : (flexmap::peak_resident_mib() / 1024.0) * 1024.0;  // -1: not measurable
     // The roof is measured right before and after the timed runs (this machine is shared).
     const double roof = 0.5 * (roof_before + roof_now());
@@ -180,7 +180,7 @@ void bench_save(const std::vector<std::string>& args) {
   const std::string dir = arg(args, "--dir", "/tmp/flexmap_vggt_bench");
   torch::manual_seed(0);
   Aggregator agg(preset("1b"));
-  flexmap::NamedTensors tensors;
+  flexmap::io::NamedTensors tensors;
   int64_t bytes = 0;
   for (const auto& p : agg->named_parameters()) {
     tensors.emplace_back("aggregator." + p.key(), p.value());
@@ -196,9 +196,9 @@ void bench_save(const std::vector<std::string>& args) {
   for (const std::string ext : {".pt", ".safetensors"}) {
     const double t0 = now_s();
     if (ext == ".pt") {
-      flexmap::save_torch_zip(dir + "/model.pt", tensors, /*ordered_dict=*/true);  // as torch.save(state_dict())
+      flexmap::io::save_torch_zip(dir + "/model.pt", tensors, /*ordered_dict=*/true);  // as torch.save(state_dict())
     } else {
-      flexmap::save_state_dict(dir + "/model" + ext, tensors);
+      flexmap::io::save_state_dict(dir + "/model" + ext, tensors);
     }
     std::printf("save %s: %.1f s\n", ext.c_str(), now_s() - t0);
   }

@@ -2,7 +2,7 @@
 add_library(flexmap INTERFACE)
 
 add_subdirectory(core)
-foreach(area distributed geometry data model eval inference train export app)
+foreach(area io distributed geometry data model evaluation inference training deploy experiment)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

@@ -149,11 +149,11 @@ run_root() {  # run_root NAME: root, packages, build and tests; writes $matrix_d
     in_root "$root" env FLEXMAP_PACKAGE_LIST="$(packages_of "$name")" FLEXMAP_BUILD_DIR=/build \
       FLEXMAP_CMAKE_ARGS="$(cmake_args_of "$name")" bash -c 'cd /src && bash scripts/test.sh' >>"$log" 2>&1 || status=$?
   fi
-  if [ $prepare_only -eq 0 ] && [ "$name" = trixie-cuda ] && [ -x "$root/build/tests/train/test_train" ]; then
+  if [ $prepare_only -eq 0 ] && [ "$name" = trixie-cuda ] && [ -x "$root/build/tests/training/test_training" ]; then
     # No GPU in the root: the [device] cases ran on the CPU and must say why (checked whatever the
     # suite's result; its status is kept when it failed).
     local device_log=$matrix_dir/logs/$name.device.log device_status=0
-    in_root "$root" sh -c 'cd /build && ctest -R "^test_train_device$" -V' >"$device_log" 2>&1 || device_status=$?
+    in_root "$root" sh -c 'cd /build && ctest -R "^test_training_device$" -V' >"$device_log" 2>&1 || device_status=$?
     grep -q 'a CUDA build of libtorch and no GPU is present' "$device_log" ||
       { echo "matrix: $name: the [device] cases did not say that no GPU is present ($device_log)" >>"$log"; device_status=1; }
     [ $status -ne 0 ] || status=$device_status

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Builds the JSON / result-file reader tests (tests/core/test_json.cpp,
-# tests/eval/test_result_file_mutation.cpp) alone with AddressSanitizer and UndefinedBehaviorSanitizer
+# Builds the JSON / result-file reader tests (tests/io/test_json.cpp,
+# tests/evaluation/test_result_file_mutation.cpp) alone with AddressSanitizer and UndefinedBehaviorSanitizer
 # and runs them: the readers of outside data under the sanitizers in a few minutes, without a
 # sanitized build of the whole tree (FLEXMAP_SANITIZE=address takes about an hour here).
-# --thread: the streamed evaluation (tests/eval/test_streamed_evaluation.cpp: parsing threads that
+# --thread: the streamed evaluation (tests/evaluation/test_streamed_evaluation.cpp: parsing threads that
 # match frames and accumulate mIoU concurrently) under ThreadSanitizer instead.
 #   scripts/sanitize_json.sh [--thread] [Catch2 test filters...]
 #   FLEXMAP_SANITIZE_DIR  build folder (default: build-sanitize-json, build-sanitize-threads)
@@ -16,22 +16,22 @@ if [ "${1:-}" = "--thread" ]; then
 fi
 sources=(
   flexmap/core/error.cpp flexmap/core/atomic_file.cpp
-  flexmap/core/json/json_number.cpp flexmap/core/json/json_cursor.cpp flexmap/core/json/json_stream.cpp
+  flexmap/io/json/json_number.cpp flexmap/io/json/json_cursor.cpp flexmap/io/json/json_stream.cpp
   flexmap/geometry/camera.cpp flexmap/geometry/transform.cpp flexmap/geometry/polyline.cpp
-  flexmap/eval/result_file_parse.cpp flexmap/eval/result_file_read.cpp flexmap/eval/result_file_write.cpp
+  flexmap/evaluation/result_file_parse.cpp flexmap/evaluation/result_file_read.cpp flexmap/evaluation/result_file_write.cpp
 )
 if [ "$mode" = address ]; then
   out=${FLEXMAP_SANITIZE_DIR:-build-sanitize-json}
   flags=(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  sources+=(tests/core/test_json.cpp tests/eval/test_result_file_mutation.cpp)
+  sources+=(tests/io/test_json.cpp tests/evaluation/test_result_file_mutation.cpp)
   libs=()
 else
   out=${FLEXMAP_SANITIZE_DIR:-build-sanitize-threads}
   flags=(-fsanitize=thread)
-  sources+=(flexmap/core/progress.cpp flexmap/geometry/view_frame.cpp flexmap/eval/evaluator.cpp
-            flexmap/eval/evaluate.cpp flexmap/eval/chamfer.cpp flexmap/eval/average_precision.cpp
-            flexmap/eval/miou.cpp flexmap/eval/scene_map.cpp tests/eval/test_streamed_evaluation.cpp
-            tests/eval/test_scene_map.cpp)
+  sources+=(flexmap/core/progress.cpp flexmap/geometry/view_frame.cpp flexmap/evaluation/evaluator.cpp
+            flexmap/evaluation/evaluate.cpp flexmap/evaluation/chamfer.cpp flexmap/evaluation/average_precision.cpp
+            flexmap/evaluation/miou.cpp flexmap/evaluation/scene_map.cpp tests/evaluation/test_streamed_evaluation.cpp
+            tests/evaluation/test_scene_map.cpp)
   libs=(-lopencv_core -lopencv_imgproc -lspdlog -lfmt)
 fi
 launcher=()

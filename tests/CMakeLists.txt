@@ -56,7 +56,7 @@ function(flexmap_test area)
                        ENVIRONMENT "${FLEXMAP_TEST_ENV}")
 endfunction()
 
-foreach(area core distributed geometry data model eval inference train export app apps)
+foreach(area core io distributed geometry data model evaluation inference training deploy experiment e2e)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

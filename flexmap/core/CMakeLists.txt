@@ -1,9 +1,6 @@
 flexmap_area(core TORCH
   SOURCES
     error.cpp
-    json/json_number.cpp
-    json/json_cursor.cpp
-    json/json_stream.cpp
     config_tree.cpp
     config_reader.cpp
     logging.cpp
@@ -14,10 +11,6 @@ flexmap_area(core TORCH
     command_line.cpp
     text.cpp
     memory_usage.cpp
-    state_dict.cpp
-    torch_zip.cpp
-    pickle_reader.cpp
-    safetensors.cpp
     threading/parallel_chunks.cpp
     threading/blas.cpp
     threading/runtime_env.cpp

@@ -1,43 +1,19 @@
+# The data core (docs/design.md section 5): the dataset interface, scene layout, batch sampler, GT
+# cache and image loading; then each dataset as a library of its own above it, and the registry
+# (the factory over them) above the datasets.
 flexmap_area(data
   SOURCES
-    synthetic/road_network.cpp
-    synthetic/trajectory.cpp
-    synthetic/rigs.cpp
-    synthetic/ground_texture.cpp
-    synthetic/renderer.cpp
-    synthetic/synthetic_dataset.cpp
-    synthetic/sample_drawing.cpp
-    synthetic/nuscenes_writer.cpp
-    synthetic/av2_writer.cpp
     scene_layout.cpp
     dataset.cpp
     dataset_index.cpp
-    dataset_factory.cpp
     batch_sampler.cpp
     image_loader.cpp
     gt_cache.cpp
     gt_cache_build.cpp
-    nuscenes/token.cpp
-    nuscenes/table_reader.cpp
-    nuscenes/tables.cpp
-    nuscenes/map_expansion.cpp
-    nuscenes/nuscenes_index.cpp
-    nuscenes/nuscenes_gt.cpp
-    nuscenes/nuscenes_dataset.cpp
-    nuscenes/preflight.cpp
-    av2/flatbuffer.cpp
-    av2/lz4_frame.cpp
-    av2/arrow_table.cpp
-    av2/arrow_reader.cpp
-    av2/arrow_writer.cpp
-    av2/log_reader.cpp
-    av2/map_archive.cpp
-    av2/av2_map_gt.cpp
-    av2/av2_index.cpp
-    av2/av2_gt.cpp
-    av2/av2_dataset.cpp
-    av2/av2_preflight.cpp
-    av2/log_views.cpp
   DEPS
-    flexmap_geometry flexmap_core opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json PkgConfig::LZ4
+    flexmap_geometry flexmap_io flexmap_core opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json
 )
+add_subdirectory(synthetic)
+add_subdirectory(nuscenes)
+add_subdirectory(av2)
+add_subdirectory(registry)

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "flexmap/core/error.h"
-#include "flexmap/data/synthetic/random.h"
+#include "flexmap/core/random.h"
 
 namespace flexmap::data {
 
@@ -61,7 +61,7 @@ std::map<int64_t, double> DynamicBatchSampler::frames_per_sequence_distribution(
 }
 
 BatchPlan DynamicBatchSampler::plan(int64_t step) const {
-  synthetic::Rng rng(synthetic::mix_seed({options_.seed, 0x5A4D504Cull, static_cast<uint64_t>(step)}));
+  Rng rng(mix_seed({options_.seed, 0x5A4D504Cull, static_cast<uint64_t>(step)}));
   size_t pick = 0;
   if (cumulative_.empty()) {
     pick = static_cast<size_t>(rng.integer(0, static_cast<int64_t>(choices_.size()) - 1));

@@ -6,6 +6,6 @@ flexmap_area(inference TORCH
     predict.cpp
     model_evaluation.cpp
   DEPS
-    flexmap_core flexmap_distributed flexmap_data flexmap_model flexmap_evaluation opencv_core opencv_imgproc
+    flexmap_core flexmap_distributed flexmap_data flexmap_data_registry flexmap_model flexmap_evaluation opencv_core opencv_imgproc
     opencv_imgcodecs
 )

@@ -6,14 +6,14 @@
 #include <spdlog/spdlog.h>
 
 #include "flexmap/core/error.h"
-#include "flexmap/data/dataset_factory.h"
-#include "flexmap/eval/frame_codec.h"
-#include "flexmap/eval/pictures.h"
+#include "flexmap/data/registry/dataset_factory.h"
+#include "flexmap/evaluation/frame_codec.h"
+#include "flexmap/evaluation/pictures.h"
 #include "flexmap/inference/predict.h"
 
 namespace flexmap::inference {
 
-ModelEvalOptions model_eval_options(const eval::EvalOptions& eval, std::vector<std::string> configs) {
+ModelEvalOptions model_eval_options(const evaluation::EvalOptions& eval, std::vector<std::string> configs) {
   ModelEvalOptions eo;
   eo.configs = std::move(configs);
   eo.num_frames = eval.num_frames();
@@ -26,12 +26,12 @@ namespace {
 
 // Rank 0 gets every rank's frames of `file` appended to its own, in rank order (the shards are
 // contiguous, so that is sample order); the other ranks' files are emptied. The frames travel as
-// exact bytes (eval/frame_codec.h).
-void gather_frames(eval::ResultFile& file, dist::Communicator& comm, const std::string& what) {
-  const auto parts = comm.gather_bytes(eval::encode_frames(file.frames), 0, what);
+// exact bytes (evaluation/frame_codec.h).
+void gather_frames(evaluation::ResultFile& file, dist::Communicator& comm, const std::string& what) {
+  const auto parts = comm.gather_bytes(evaluation::encode_frames(file.frames), 0, what);
   file.frames.clear();
   for (size_t r = 0; r < parts.size(); ++r) {
-    for (auto& f : eval::decode_frames(parts[r], "rank " + std::to_string(r) + "'s " + what)) {
+    for (auto& f : evaluation::decode_frames(parts[r], "rank " + std::to_string(r) + "'s " + what)) {
       file.frames.push_back(std::move(f));
     }
   }
@@ -39,9 +39,9 @@ void gather_frames(eval::ResultFile& file, dist::Communicator& comm, const std::
 
 }  // namespace
 
-eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& data_options,
-                                const eval::EvalOptions& eval_options, const ModelEvalOptions& eo,
-                                const std::string& dir, dist::Communicator* comm) {
+evaluation::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& data_options,
+                                      const evaluation::EvalOptions& eval_options, const ModelEvalOptions& eo,
+                                      const std::string& dir, dist::Communicator* comm) {
   if (eval_options.bf16() && !model->parameters().front().is_cuda())
     throw config_error("", "eval.bf16", "bf16 autocast needs a CUDA device (the model is on the CPU)");
   // eval.bf16: the geometry transformer in bf16, the rest float32, for this evaluation only (the
@@ -69,8 +69,8 @@ eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& 
   const std::string which = po.sample_stride > 1 ? " (one in " + std::to_string(po.sample_stride) + " of " +
                                                        std::to_string(dataset.size()) + ")"
                                                  : "";
-  eval::EvalResult merged;
-  eval::DrawSettings ds;
+  evaluation::EvalResult merged;
+  evaluation::DrawSettings ds;
   ds.classes = eval_options.classes();
   ds.bev_range = data_options.gt().bev_range();
   ds.score_threshold = eval_options.score_threshold();
@@ -79,7 +79,7 @@ eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& 
     if (it == data_options.camera_configs().end()) {
       throw usage_error("unknown camera configuration '" + name + "' (see data.camera_configs)");
     }
-    const eval::NamedConfig config(name, it->second);
+    const evaluation::NamedConfig config(name, it->second);
     spdlog::info("evaluating {} ({} cameras) on {} validation samples{}", name, it->second.size(), indices.size(),
                  which);
     auto set = predict_dataset(model, dataset, config.second, po);
@@ -89,10 +89,10 @@ eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& 
       if (!main_process) continue;
     }
     const std::string sub = (std::filesystem::path(dir) / name).string();
-    eval::write_result_file(sub + "/predictions.json", set.predictions, eval::FileKind::kPredictions);
-    eval::write_result_file(sub + "/ground_truth.json", set.ground_truth, eval::FileKind::kGroundTruth);
+    evaluation::write_result_file(sub + "/predictions.json", set.predictions, evaluation::FileKind::kPredictions);
+    evaluation::write_result_file(sub + "/ground_truth.json", set.ground_truth, evaluation::FileKind::kGroundTruth);
     auto result =
-        eval::evaluate(set.ground_truth, set.predictions, {config}, eval_options, data_options.gt().bev_range());
+        evaluation::evaluate(set.ground_truth, set.predictions, {config}, eval_options, data_options.gt().bev_range());
     merged.classes = result.classes;
     merged.thresholds = result.thresholds;
     for (auto& c : result.configs) merged.configs.push_back(std::move(c));
@@ -100,7 +100,7 @@ eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& 
     // Drawn now, so that one configuration's predictions are held at a time (docs/reliability.md:
     // memory of an evaluation).
     if (eval_options.vis() > 0) {
-      eval::write_config_pictures(dir, set.ground_truth, set.predictions, config, eval_options.vis(), ds, dir);
+      evaluation::write_config_pictures(dir, set.ground_truth, set.predictions, config, eval_options.vis(), ds, dir);
     }
   }
   if (!main_process) {
@@ -112,9 +112,9 @@ eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& 
                                     " per view by sigmoid score (no threshold), T = " + std::to_string(eo.num_frames));
   settings.emplace_back("validation samples", std::to_string(indices.size()) + which);
   settings.emplace_back("predictions", dir + "/<config>/predictions.json");
-  std::fputs(eval::format_report(merged, settings).c_str(), stdout);
+  std::fputs(evaluation::format_report(merged, settings).c_str(), stdout);
   std::fflush(stdout);
-  eval::write_reports(dir, merged, settings);
+  evaluation::write_reports(dir, merged, settings);
   spdlog::info("metrics written to {}/metrics.json and metrics.md", dir);
   if (comm) comm->barrier("the barrier after the evaluation in " + dir);
   return merged;

@@ -6,7 +6,7 @@
 // <dir>/metrics.json and metrics.md (plus pictures under <dir>/vis/ when eval.vis > 0).
 //
 // Multi-process (`comm`): every rank predicts its contiguous share of the scored samples; the
-// frames are gathered to rank 0 in sample order (as exact bytes: eval/frame_codec.h), and rank 0
+// frames are gathered to rank 0 in sample order (as exact bytes: evaluation/frame_codec.h), and rank 0
 // alone writes the files, scores and reports, so the metrics are
 // exactly those of one process. A barrier ends each evaluation; the other ranks return an empty
 // result.
@@ -15,27 +15,27 @@
 
 #include "flexmap/data/data_options.h"
 #include "flexmap/distributed/communicator.h"
-#include "flexmap/eval/eval_options.h"
-#include "flexmap/eval/evaluator.h"
-#include "flexmap/eval/report.h"
+#include "flexmap/evaluation/eval_options.h"
+#include "flexmap/evaluation/evaluator.h"
+#include "flexmap/evaluation/report.h"
 #include "flexmap/model/flexmap.h"
 
 namespace flexmap::inference {
 
 struct ModelEvalOptions {
-  std::vector<std::string> configs;  // camera configuration names (data.camera_configs)
-  int64_t num_frames = 1;            // T of the temporal context
-  int64_t sample_stride = 1;         // validation samples 0, k, 2k, ...
-  int64_t num_samples = 0;           // at most N of them; 0 = all
-  eval::ReportSettings settings;     // extra lines above the table (checkpoint, step, ...)
+  std::vector<std::string> configs;     // camera configuration names (data.camera_configs)
+  int64_t num_frames = 1;               // T of the temporal context
+  int64_t sample_stride = 1;            // validation samples 0, k, 2k, ...
+  int64_t num_samples = 0;              // at most N of them; 0 = all
+  evaluation::ReportSettings settings;  // extra lines above the table (checkpoint, step, ...)
 };
 
 // configs, num_frames, sample_stride and num_samples from the `eval` options.
-ModelEvalOptions model_eval_options(const eval::EvalOptions& eval, std::vector<std::string> configs);
+ModelEvalOptions model_eval_options(const evaluation::EvalOptions& eval, std::vector<std::string> configs);
 
 // The validation split of `data` (data::make_dataset), scored with `eval`.
-eval::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& data_options,
-                                const eval::EvalOptions& eval_options, const ModelEvalOptions& eo,
-                                const std::string& dir, dist::Communicator* comm = nullptr);
+evaluation::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& data_options,
+                                      const evaluation::EvalOptions& eval_options, const ModelEvalOptions& eo,
+                                      const std::string& dir, dist::Communicator* comm = nullptr);
 
 }  // namespace flexmap::inference

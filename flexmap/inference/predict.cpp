@@ -23,16 +23,16 @@ TopK decode_top_k(const torch::Tensor& logits, const torch::Tensor& points, int6
   return {std::get<0>(top), indices.remainder(c), picked * extent + origin};
 }
 
-std::vector<eval::ResultElement> view_elements(const TopK& decoded, int64_t view) {
+std::vector<evaluation::ResultElement> view_elements(const TopK& decoded, int64_t view) {
   const auto scores = decoded.scores[view].to(torch::kCPU, torch::kFloat64).contiguous();
   const auto labels = decoded.labels[view].to(torch::kCPU, torch::kInt64).contiguous();
   const auto points = decoded.points[view].to(torch::kCPU, torch::kFloat64).contiguous();  // [K, P, 2]
   const auto s = scores.accessor<double, 1>();
   const auto l = labels.accessor<int64_t, 1>();
   const auto p = points.accessor<double, 3>();
-  std::vector<eval::ResultElement> out;
+  std::vector<evaluation::ResultElement> out;
   for (int64_t i = 0; i < scores.size(0); ++i) {
-    eval::ResultElement e;
+    evaluation::ResultElement e;
     e.cls = static_cast<int>(l[i]);
     e.score = s[i];
     for (int64_t j = 0; j < points.size(1); ++j) e.points.emplace_back(p[i][j][0], p[i][j][1]);
@@ -41,8 +41,8 @@ std::vector<eval::ResultElement> view_elements(const TopK& decoded, int64_t view
   return out;
 }
 
-eval::ResultFrame ground_truth_frame(const data::Sample& sample, const data::CameraView& view) {
-  eval::ResultFrame gt;
+evaluation::ResultFrame ground_truth_frame(const data::Sample& sample, const data::CameraView& view) {
+  evaluation::ResultFrame gt;
   gt.sample = sample.token;
   gt.view = view.name;
   gt.camera = view.camera;
@@ -53,8 +53,8 @@ eval::ResultFrame ground_truth_frame(const data::Sample& sample, const data::Cam
   return gt;
 }
 
-std::vector<eval::ResultElement> decode_view(const torch::Tensor& logits, const torch::Tensor& points, int64_t top_k,
-                                             const std::vector<double>& bev_range) {
+std::vector<evaluation::ResultElement> decode_view(const torch::Tensor& logits, const torch::Tensor& points,
+                                                   int64_t top_k, const std::vector<double>& bev_range) {
   return view_elements(decode_top_k(logits.detach().to(torch::kCPU).unsqueeze(0),
                                     points.detach().to(torch::kCPU, torch::kFloat64).unsqueeze(0), top_k, bev_range),
                        0);
@@ -116,7 +116,7 @@ PredictionSet predict_dataset(model::FlexMap& model, const data::Dataset& datase
     for (int64_t vi = 0; vi < v; ++vi) {
       const int64_t s = (t - 1) * v + vi;
       const auto& view = latest.views[static_cast<size_t>(vi)];
-      eval::ResultFrame pred;
+      evaluation::ResultFrame pred;
       pred.sample = latest.token;
       pred.view = view.name;
       pred.elements = decode_view(out.logits[layer][0][s], out.points[layer][0][s], options.top_k, bev);

@@ -13,7 +13,7 @@
 #include <torch/torch.h>
 
 #include "flexmap/data/dataset.h"
-#include "flexmap/eval/result_file.h"
+#include "flexmap/evaluation/result_file.h"
 #include "flexmap/model/flexmap.h"
 
 namespace flexmap::inference {
@@ -30,11 +30,11 @@ struct PredictOptions {
 };
 
 struct PredictionSet {
-  eval::ResultFile predictions, ground_truth;
+  evaluation::ResultFile predictions, ground_truth;
 };
 
 // The top_k (query, class) pairs of each view by sigmoid score (MapTR's decoding), in ATen ops only
-// (the exported model runs the same code, flexmap/export):
+// (the exported model runs the same code, flexmap/deploy):
 // logits [V, N, C], points [V, N, P, 2] in [0, 1] -> scores [V, K] (float32), labels [V, K] (int64),
 // points [V, K, P, 2] in metres of the view frame (the dtype of `points`), K = min(top_k, N * C).
 struct TopK {
@@ -44,14 +44,14 @@ TopK decode_top_k(const torch::Tensor& logits, const torch::Tensor& points, int6
                   const std::vector<double>& bev_range);
 
 // View `view` of a decoding as result-file elements (scores, labels, points of that view).
-std::vector<eval::ResultElement> view_elements(const TopK& decoded, int64_t view);
+std::vector<evaluation::ResultElement> view_elements(const TopK& decoded, int64_t view);
 
 // The ground-truth frame of one view of a sample, with camera, ego pose, scene and timestamp.
-eval::ResultFrame ground_truth_frame(const data::Sample& sample, const data::CameraView& view);
+evaluation::ResultFrame ground_truth_frame(const data::Sample& sample, const data::CameraView& view);
 
 // logits [N, C], points [N, P, 2] in [0, 1] of one view -> top_k elements (metres, view frame).
-std::vector<eval::ResultElement> decode_view(const torch::Tensor& logits, const torch::Tensor& points, int64_t top_k,
-                                             const std::vector<double>& bev_range);
+std::vector<evaluation::ResultElement> decode_view(const torch::Tensor& logits, const torch::Tensor& points,
+                                                   int64_t top_k, const std::vector<double>& bev_range);
 
 // The split indices scored: 0, k, 2k, ... below dataset_size, at most num_samples (> 0) of them.
 std::vector<int64_t> predicted_indices(int64_t dataset_size, const PredictOptions& options);

@@ -1,24 +1,24 @@
 flexmap_area(model TORCH
   SOURCES
-    vggt/rope.cpp
-    vggt/layers.cpp
-    vggt/attention.cpp
+    layers/layers.cpp
+    layers/attention.cpp
+    layers/activation_checkpoint.cpp
+    layers/small_matmul.cpp
+    layers/rope.cpp
     vggt/block.cpp
     vggt/patch_embed.cpp
-    vggt/activation_checkpoint.cpp
     vggt/aggregator.cpp
-    small_matmul.cpp
-    window_partition.cpp
-    enhancer.cpp
-    deformable_attention.cpp
-    decoder_layer.cpp
-    prediction_heads.cpp
-    decoder.cpp
-    dpt_pos_embed.cpp
-    dpt_blocks.cpp
-    pyramid_fusion.cpp
+    fusion/dpt_pos_embed.cpp
+    fusion/dpt_blocks.cpp
+    fusion/pyramid_fusion.cpp
+    enhancer/window_partition.cpp
+    enhancer/enhancer.cpp
+    decoder/deformable_attention.cpp
+    decoder/decoder_layer.cpp
+    decoder/prediction_heads.cpp
+    decoder/decoder.cpp
     flexmap.cpp
   DEPS
-    flexmap_core Eigen3::Eigen
+    flexmap_io flexmap_core Eigen3::Eigen
 )
 

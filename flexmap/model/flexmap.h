@@ -8,10 +8,10 @@
 
 #include <torch/torch.h>
 
-#include "flexmap/model/decoder.h"
-#include "flexmap/model/enhancer.h"
+#include "flexmap/model/decoder/decoder.h"
+#include "flexmap/model/enhancer/enhancer.h"
+#include "flexmap/model/fusion/pyramid_fusion.h"
 #include "flexmap/model/model_options.h"
-#include "flexmap/model/pyramid_fusion.h"
 #include "flexmap/model/vggt/aggregator.h"
 
 namespace flexmap::model {

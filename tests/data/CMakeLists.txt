@@ -1,26 +1,24 @@
 flexmap_test(data
-  test_road_network.cpp
-  test_rigs.cpp
-  test_trajectory.cpp
-  test_renderer.cpp
-  test_sample_drawing.cpp
-  test_ground_texture.cpp
-  test_synthetic_dataset.cpp
-  test_round_trip.cpp
-  test_nuscenes_writer.cpp
-  test_synthetic_options.cpp
   test_batch_sampler.cpp
-  test_world_pin.cpp
   test_image_loader.cpp
   test_gt_cache.cpp
-  test_nuscenes_tables.cpp
-  test_map_expansion.cpp
-  test_nuscenes_index.cpp
-  test_nuscenes_dataset.cpp
-  test_nuscenes_mutation.cpp
-  test_arrow.cpp
-  test_arrow_mutation.cpp
-  test_av2_log.cpp
-  test_av2_dataset.cpp
-  test_av2_mutation.cpp
+  synthetic/test_road_network.cpp
+  synthetic/test_rigs.cpp
+  synthetic/test_trajectory.cpp
+  synthetic/test_renderer.cpp
+  synthetic/test_sample_drawing.cpp
+  synthetic/test_ground_texture.cpp
+  synthetic/test_synthetic_dataset.cpp
+  synthetic/test_round_trip.cpp
+  synthetic/test_nuscenes_writer.cpp
+  synthetic/test_synthetic_options.cpp
+  synthetic/test_world_pin.cpp
+  nuscenes/test_nuscenes_tables.cpp
+  nuscenes/test_map_expansion.cpp
+  nuscenes/test_nuscenes_index.cpp
+  nuscenes/test_nuscenes_dataset.cpp
+  nuscenes/test_nuscenes_mutation.cpp
+  av2/test_av2_log.cpp
+  av2/test_av2_dataset.cpp
+  av2/test_av2_mutation.cpp
 )

@@ -2,9 +2,9 @@
 #include <chrono>
 #include <string>
 
-#include "dist_test_support.h"
 #include "flexmap/core/error.h"
 #include "support/catch.h"
+#include "support/dist_test_support.h"
 
 using namespace flexmap;
 using flexmap::testing::run_ranks;

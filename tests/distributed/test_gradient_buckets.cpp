@@ -1,6 +1,6 @@
-#include "dist_test_support.h"
 #include "flexmap/distributed/gradient_buckets.h"
 #include "support/catch.h"
+#include "support/dist_test_support.h"
 
 using namespace flexmap;
 

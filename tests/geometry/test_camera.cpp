@@ -3,7 +3,7 @@
 #include "flexmap/core/error.h"
 #include "flexmap/geometry/camera.h"
 #include "support/catch.h"
-#include "test_cameras.h"
+#include "support/test_cameras.h"
 
 using namespace flexmap::geometry;
 

@@ -5,7 +5,7 @@
 #include "flexmap/geometry/gt_pipeline.h"
 #include "flexmap/geometry/view_frame.h"
 #include "support/catch.h"
-#include "test_cameras.h"
+#include "support/test_cameras.h"
 
 using namespace flexmap::geometry;
 using flexmap::geometry::GtOptions;

@@ -4,7 +4,7 @@
 #include "flexmap/core/error.h"
 #include "flexmap/geometry/view_frame.h"
 #include "support/catch.h"
-#include "test_cameras.h"
+#include "support/test_cameras.h"
 
 using namespace flexmap::geometry;
 using flexmap::testing::make_camera;

@@ -1,11 +1,12 @@
-#include "flexmap/data/dataset_factory.h"
+#include "flexmap/data/registry/dataset_factory.h"
 #include "flexmap/inference/predict.h"
 #include "support/catch.h"
-#include "train/train_test_support.h"
+#include "support/train_test_support.h"
 
 using namespace flexmap;
+using flexmap::experiment::ExperimentOptions;
 
-TEST_CASE("decode_view keeps the top-k (query, class) pairs in metres", "[train][predict]") {
+TEST_CASE("decode_view keeps the top-k (query, class) pairs in metres", "[training][predict]") {
   // 2 queries x 3 classes; scores sigmoid(logit).
   const auto logits = torch::tensor({{0.0f, 3.0f, -1.0f}, {2.0f, -5.0f, 1.0f}});
   const auto points = torch::tensor({{{0.0f, 0.0f}, {1.0f, 1.0f}}, {{0.5f, 0.25f}, {0.75f, 1.0f}}});
@@ -37,7 +38,8 @@ struct SmallModel {
 
 }  // namespace
 
-TEST_CASE("predict_dataset writes one frame per view of the latest timestamp, with GT metadata", "[train][predict]") {
+TEST_CASE("predict_dataset writes one frame per view of the latest timestamp, with GT metadata",
+          "[training][predict]") {
   SmallModel m;
   auto& [o, net, ds_ptr] = m;
   const data::Dataset& ds = *ds_ptr;
@@ -58,7 +60,7 @@ TEST_CASE("predict_dataset writes one frame per view of the latest timestamp, wi
   }
 }
 
-TEST_CASE("predicted_indices takes every k-th sample, at most num_samples of them", "[train][predict]") {
+TEST_CASE("predicted_indices takes every k-th sample, at most num_samples of them", "[training][predict]") {
   inference::PredictOptions po;
   CHECK(inference::predicted_indices(4, po) == std::vector<int64_t>{0, 1, 2, 3});
   po.sample_stride = 3;
@@ -71,7 +73,7 @@ TEST_CASE("predicted_indices takes every k-th sample, at most num_samples of the
   CHECK_THROWS_WITH(inference::predicted_indices(10, po), Catch::Contains("eval.sample_stride: must be >= 1, got 0"));
 }
 
-TEST_CASE("predict_dataset with a stride scores samples 0, k, 2k with their own context", "[train][predict]") {
+TEST_CASE("predict_dataset with a stride scores samples 0, k, 2k with their own context", "[training][predict]") {
   SmallModel m;
   auto& net = m.net;
   const data::Dataset& ds = *m.ds;

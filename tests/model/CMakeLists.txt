@@ -1,19 +1,19 @@
 flexmap_test(model TORCH
-  test_rope.cpp
-  test_layers.cpp
-  test_attention.cpp
-  test_block.cpp
-  test_patch_embed.cpp
-  test_activation_checkpoint.cpp
-  test_aggregator.cpp
-  test_small_matmul.cpp
-  test_window_partition.cpp
-  test_enhancer.cpp
-  test_deformable_attention.cpp
-  test_decoder_layer.cpp
-  test_prediction_heads.cpp
-  test_decoder.cpp
-  test_pyramid_fusion.cpp
+  layers/test_layers.cpp
+  layers/test_attention.cpp
+  layers/test_activation_checkpoint.cpp
+  layers/test_small_matmul.cpp
+  layers/test_rope.cpp
+  vggt/test_block.cpp
+  vggt/test_patch_embed.cpp
+  vggt/test_aggregator.cpp
+  enhancer/test_window_partition.cpp
+  enhancer/test_enhancer.cpp
+  decoder/test_deformable_attention.cpp
+  decoder/test_decoder_layer.cpp
+  decoder/test_prediction_heads.cpp
+  decoder/test_decoder.cpp
+  fusion/test_pyramid_fusion.cpp
   test_flexmap.cpp
   test_tensor_factories.cpp
 )

@@ -2,11 +2,11 @@
 
 #include <set>
 
-#include "flexmap/app/experiment_config.h"
 #include "flexmap/core/error.h"
+#include "flexmap/experiment/experiment_config.h"
 #include "flexmap/model/flexmap.h"
 #include "support/catch.h"
-#include "vggt_fixture.h"
+#include "support/vggt_fixture.h"
 
 using namespace flexmap::model;
 
@@ -191,7 +191,7 @@ TEST_CASE("FlexMap is deterministic for a seed", "[model][flexmap]") {
 }
 
 TEST_CASE("FlexMap tiny preset from the shipped config runs six views at its image size", "[model][flexmap]") {
-  const auto cfg = flexmap::load_experiment_config("configs/smoke.yaml");
+  const auto cfg = flexmap::experiment::load_experiment_config("configs/smoke.yaml");
   const auto& mo = cfg.options.model();
   torch::manual_seed(0);
   FlexMap model(mo);
@@ -239,11 +239,11 @@ TEST_CASE("FlexMap auxiliary pv_seg head: keys, training-only output, gradients"
   CHECK(!model->forward(images, ids.stream_ids, ids.time_ids).pv_seg.defined());
   // Config rules: a class count of neither 1 nor decoder.num_classes, and a pv_seg loss without
   // the head, are config errors naming the key.
-  CHECK_THROWS_WITH(flexmap::load_experiment_config("configs/smoke.yaml",
-                                                    {"model.aux_seg.pv_seg=true", "model.aux_seg.num_classes=2"}),
+  CHECK_THROWS_WITH(flexmap::experiment::load_experiment_config(
+                        "configs/smoke.yaml", {"model.aux_seg.pv_seg=true", "model.aux_seg.num_classes=2"}),
                     Catch::Contains("aux_seg.num_classes"));
-  CHECK_THROWS_WITH(flexmap::load_experiment_config("configs/smoke.yaml",
-                                                    {"model.aux_seg.pv_seg=false", "train.loss.pv_seg_weight=1"}),
+  CHECK_THROWS_WITH(flexmap::experiment::load_experiment_config(
+                        "configs/smoke.yaml", {"model.aux_seg.pv_seg=false", "train.loss.pv_seg_weight=1"}),
                     Catch::Contains("train.loss.pv_seg_weight"));
 }
 

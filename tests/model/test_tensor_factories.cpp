@@ -11,11 +11,11 @@
 
 using flexmap::testing::find_device_less_factories;
 
-TEST_CASE("every tensor factory in flexmap/model, train and inference fixes its device", "[model][device]") {
+TEST_CASE("every tensor factory in flexmap/model, training and inference fixes its device", "[model][device]") {
   namespace fs = std::filesystem;
   int files = 0;
   std::string findings;
-  for (const char* area : {"flexmap/model", "flexmap/train", "flexmap/inference"}) {
+  for (const char* area : {"flexmap/model", "flexmap/training", "flexmap/inference"}) {
     for (const auto& entry : fs::recursive_directory_iterator(flexmap::testing::project_dir() + "/" + area)) {
       const auto ext = entry.path().extension();
       if (ext != ".cpp" && ext != ".h") continue;

@@ -9,7 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "flexmap/core/error.h"
-#include "flexmap/data/av2/arrow_reader.h"
+#include "flexmap/io/arrow/arrow_reader.h"
 
 namespace flexmap::data::av2 {
 
@@ -25,7 +25,7 @@ const std::vector<std::string>& ring_cameras() {
 namespace {
 
 // sensor -> ego / ego -> city of row r of a pose table (qw qx qy qz tx_m ty_m tz_m).
-geometry::Rigid3 pose_row(const Table& t, int64_t r, const std::string& context) {
+geometry::Rigid3 pose_row(const io::arrow::Table& t, int64_t r, const std::string& context) {
   auto v = [&](const char* column) { return t.column(column).number(r, t.source()); };
   return geometry::Rigid3::from_quaternion(v("qw"), v("qx"), v("qy"), v("qz"),
                                            Eigen::Vector3d(v("tx_m"), v("ty_m"), v("tz_m")), context);
@@ -35,7 +35,7 @@ std::string ns_str(int64_t t) { return std::to_string(t) + " ns"; }
 
 }  // namespace
 
-PoseTrack PoseTrack::from_table(const Table& table) {
+PoseTrack PoseTrack::from_table(const io::arrow::Table& table) {
   PoseTrack track;
   track.source_ = table.source();
   const auto t = table.integers("timestamp_ns");
@@ -81,7 +81,7 @@ Calibration Calibration::load(const std::string& log_dir) {
   Calibration c;
   c.intrinsics_file = log_dir + "/calibration/intrinsics.feather";
   c.extrinsics_file = log_dir + "/calibration/egovehicle_SE3_sensor.feather";
-  const Table k = read_arrow_file(c.intrinsics_file);
+  const io::arrow::Table k = io::arrow::read_arrow_file(c.intrinsics_file);
   const auto names = k.strings("sensor_name");
   for (size_t r = 0; r < names.size(); ++r) {
     const auto row = static_cast<int64_t>(r);
@@ -97,7 +97,7 @@ Calibration Calibration::load(const std::string& log_dir) {
     in.validate(where);
     if (!c.intrinsics.emplace(names[r], in).second) throw input_error(where, "appears twice");
   }
-  const Table e = read_arrow_file(c.extrinsics_file);
+  const io::arrow::Table e = io::arrow::read_arrow_file(c.extrinsics_file);
   const auto sensors = e.strings("sensor_name");
   for (size_t r = 0; r < sensors.size(); ++r) {
     const std::string where = c.extrinsics_file + ": " + sensors[r];
@@ -177,7 +177,7 @@ Av2Log Av2Log::load(const std::string& dir, const std::vector<std::string>& came
     log.city = stem.substr(sep + 4, tail - sep - 4);
 
   log.calibration = Calibration::load(dir);
-  log.poses = PoseTrack::from_table(read_arrow_file(dir + "/city_SE3_egovehicle.feather"));
+  log.poses = PoseTrack::from_table(io::arrow::read_arrow_file(dir + "/city_SE3_egovehicle.feather"));
   log.lidar_timestamps = list_timestamps(dir + "/sensors/lidar", ".feather");
   for (const auto& camera : cameras) {
     (void)log.calibration.camera(camera);

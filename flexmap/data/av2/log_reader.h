@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "flexmap/data/av2/arrow_table.h"
 #include "flexmap/geometry/camera.h"
 #include "flexmap/geometry/transform.h"
+#include "flexmap/io/arrow/arrow_table.h"
 
 namespace flexmap::data::av2 {
 
@@ -29,7 +29,7 @@ class PoseTrack {
   PoseTrack() = default;
   // From the table; throws naming its file for a missing column, a null, a bad quaternion, a
   // repeated or unsorted timestamp... (the rows are sorted first, repeats are errors).
-  static PoseTrack from_table(const Table& table);
+  static PoseTrack from_table(const io::arrow::Table& table);
 
   // The ego -> city pose at `t_ns`: the exact pose, else the interpolation (translation linear,
   // rotation slerp) of the poses around it when the nearer of them is within `tolerance_ns`, else

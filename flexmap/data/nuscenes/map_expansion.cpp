@@ -36,8 +36,8 @@ struct RefRow {
 std::vector<Token> hole_nodes(RecordReader& r) {
   std::vector<Token> nodes;
   bool seen = false;
-  json::Cursor& c = r.cursor();
-  if (c.peek_type() != json::Type::kObject) r.fail_here("field \"holes\": expected a list of objects");
+  io::json::Cursor& c = r.cursor();
+  if (c.peek_type() != io::json::Type::kObject) r.fail_here("field \"holes\": expected a list of objects");
   c.begin_object();
   std::string key;
   for (bool first = true; c.next_key(first, key);) {
@@ -75,7 +75,7 @@ struct RawMap {
   std::vector<RefRow> road_divider, lane_divider, ped_crossing, road_segment, lane;
 };
 
-void read_raw(json::Stream& s, RawMap& m, int threads) {
+void read_raw(io::json::Stream& s, RawMap& m, int threads) {
   walk_object(s, "a map expansion object", [&](const std::string& key) {
     if (key == "version") {
       m.version = read_string_value(s, "version");
@@ -118,8 +118,8 @@ void read_raw(json::Stream& s, RawMap& m, int threads) {
               if (name == "token") return row.token = r.token(), t = true;
               if (name == "exterior_node_tokens") return row.exterior = r.tokens(), e = true;
               if (name == "holes") {
-                json::Cursor& c = r.cursor();
-                if (c.peek_type() != json::Type::kArray) r.fail_here("field \"holes\": expected a list");
+                io::json::Cursor& c = r.cursor();
+                if (c.peek_type() != io::json::Type::kArray) r.fail_here("field \"holes\": expected a list");
                 c.begin_array();
                 for (bool f = true; c.next_element(f);) row.holes.push_back(hole_nodes(r));
                 return true;
@@ -141,7 +141,7 @@ void read_raw(json::Stream& s, RawMap& m, int threads) {
     }
     return true;
   });
-  if (!s.at_end()) throw json::SyntaxError(s.offset(), "unexpected text after the map");
+  if (!s.at_end()) throw io::json::SyntaxError(s.offset(), "unexpected text after the map");
 }
 
 Box box_of(const geometry::Polyline& points) {
@@ -170,7 +170,7 @@ bool map_version_supported(const std::string& version) {
 std::string read_map_version(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw input_error(path, "missing map expansion file");
-  json::Stream s = json::Stream::open_file(path);
+  io::json::Stream s = io::json::Stream::open_file(path);
   std::string version;
   try {
     // The scan stops at "version"; the members before it are skipped structurally (not parsed).
@@ -183,7 +183,7 @@ std::string read_map_version(const std::string& path) {
       return false;
     });
     return version;
-  } catch (const json::SyntaxError& e) {
+  } catch (const io::json::SyntaxError& e) {
     throw_table_error(s, path, e);
   }
 }
@@ -198,11 +198,11 @@ LocationMap LocationMap::load(const std::string& path, int threads) {
     throw input_error(path,
                       "missing map expansion file (nuScenes-map-expansion-v1.3 unpacks into <root>/maps/expansion/)");
   }
-  json::Stream stream = json::Stream::open_file(path);
+  io::json::Stream stream = io::json::Stream::open_file(path);
   RawMap raw;
   try {
     read_raw(stream, raw, threads);
-  } catch (const json::SyntaxError& e) {
+  } catch (const io::json::SyntaxError& e) {
     throw_table_error(stream, path, e);
   }
   if (!raw.have_version) throw input_error(path, "no \"version\": map expansion 1.3 or later is needed");

@@ -8,7 +8,7 @@
 // As MapTR's map explorer, a polygon that is not valid (shapely's is_valid: self-intersecting,
 // degenerate) is left out, and, as the devkit's extract_polygon, so are empty holes.
 // drivable_area is not used (MapTR does not), nor road_block (unreliable in two locations).
-// The file is streamed (json::Stream): only nodes, lines and polygons are kept, then resolved.
+// The file is streamed (io::json::Stream): only nodes, lines and polygons are kept, then resolved.
 #include <string>
 #include <vector>
 

@@ -9,20 +9,20 @@
 namespace flexmap::data::nuscenes {
 
 void RecordReader::fail_here(const std::string& message) const {
-  throw json::SyntaxError(c_.offset(), "record " + std::to_string(index_) + ": " + message);
+  throw io::json::SyntaxError(c_.offset(), "record " + std::to_string(index_) + ": " + message);
 }
 
 void RecordReader::fail_field(uint64_t at, const std::string& message) const {
-  throw json::SyntaxError(at, "record " + std::to_string(index_) + ": field \"" + key_ + "\": " + message);
+  throw io::json::SyntaxError(at, "record " + std::to_string(index_) + ": field \"" + key_ + "\": " + message);
 }
 
-void RecordReader::expect(json::Type type, const char* what) {
-  const json::Type t = c_.peek_type();
-  if (t != type) fail_field(c_.offset(), std::string("expected ") + what + ", got " + json::type_name(t));
+void RecordReader::expect(io::json::Type type, const char* what) {
+  const io::json::Type t = c_.peek_type();
+  if (t != type) fail_field(c_.offset(), std::string("expected ") + what + ", got " + io::json::type_name(t));
 }
 
 Token RecordReader::token() {
-  expect(json::Type::kString, "a token (a string)");
+  expect(io::json::Type::kString, "a token (a string)");
   const uint64_t at = c_.offset();
   const std::string text = c_.read_string();
   const auto t = Token::parse(text);
@@ -31,7 +31,7 @@ Token RecordReader::token() {
 }
 
 std::vector<Token> RecordReader::tokens() {
-  expect(json::Type::kArray, "a list of tokens");
+  expect(io::json::Type::kArray, "a list of tokens");
   std::vector<Token> out;
   c_.begin_array();
   for (bool first = true; c_.next_element(first);) out.push_back(token());
@@ -39,14 +39,14 @@ std::vector<Token> RecordReader::tokens() {
 }
 
 std::string RecordReader::string() {
-  expect(json::Type::kString, "a string");
+  expect(io::json::Type::kString, "a string");
   return c_.read_string();
 }
 
 int64_t RecordReader::integer() {
-  expect(json::Type::kNumber, "an integer");
+  expect(io::json::Type::kNumber, "an integer");
   const uint64_t at = c_.offset();
-  const json::Number n = c_.read_number();
+  const io::json::Number n = c_.read_number();
   if (!n.fits_int64) {
     fail_field(at, "expected an integer");
   }
@@ -54,12 +54,12 @@ int64_t RecordReader::integer() {
 }
 
 bool RecordReader::boolean() {
-  expect(json::Type::kBoolean, "true or false");
+  expect(io::json::Type::kBoolean, "true or false");
   return c_.read_bool();
 }
 
 double RecordReader::number() {
-  expect(json::Type::kNumber, "a number");
+  expect(io::json::Type::kNumber, "a number");
   const uint64_t at = c_.offset();
   const double v = c_.read_number().value;
   if (!std::isfinite(v)) {
@@ -69,7 +69,7 @@ double RecordReader::number() {
 }
 
 std::vector<double> RecordReader::numbers(size_t expected) {
-  expect(json::Type::kArray, "a list of numbers");
+  expect(io::json::Type::kArray, "a list of numbers");
   const uint64_t at = c_.offset();
   std::vector<double> out;
   c_.begin_array();
@@ -81,7 +81,7 @@ std::vector<double> RecordReader::numbers(size_t expected) {
 }
 
 std::vector<std::vector<double>> RecordReader::number_rows() {
-  expect(json::Type::kArray, "a list of lists of numbers");
+  expect(io::json::Type::kArray, "a list of lists of numbers");
   std::vector<std::vector<double>> out;
   c_.begin_array();
   for (bool first = true; c_.next_element(first);) out.push_back(numbers(0));
@@ -89,11 +89,12 @@ std::vector<std::vector<double>> RecordReader::number_rows() {
 }
 
 void RecordReader::require(bool seen, const char* name) const {
-  if (!seen) throw json::SyntaxError(start_, "record " + std::to_string(index_) + ": missing field \"" + name + "\"");
+  if (!seen)
+    throw io::json::SyntaxError(start_, "record " + std::to_string(index_) + ": missing field \"" + name + "\"");
 }
 
-void walk_object(json::Stream& s, const char* what, const std::function<bool(const std::string& key)>& on_key) {
-  if (s.peek() != '{') throw json::SyntaxError(s.offset(), std::string("expected ") + what);
+void walk_object(io::json::Stream& s, const char* what, const std::function<bool(const std::string& key)>& on_key) {
+  if (s.peek() != '{') throw io::json::SyntaxError(s.offset(), std::string("expected ") + what);
   s.expect('{', "expected '{'");
   std::set<std::string> keys;
   for (bool first = true;;) {
@@ -107,21 +108,21 @@ void walk_object(json::Stream& s, const char* what, const std::function<bool(con
     s.peek();
     const uint64_t at = s.offset();
     const std::string key_text = s.capture_value();
-    json::Cursor k(key_text, at);
-    if (k.peek_type() != json::Type::kString) k.fail("expected a key (a string)");
+    io::json::Cursor k(key_text, at);
+    if (k.peek_type() != io::json::Type::kString) k.fail("expected a key (a string)");
     const std::string key = k.read_string();
     s.expect(':', "expected ':' after an object key");
-    if (!keys.insert(key).second) throw json::SyntaxError(at, "duplicate key \"" + key + "\"");
+    if (!keys.insert(key).second) throw io::json::SyntaxError(at, "duplicate key \"" + key + "\"");
     if (!on_key(key)) return;
   }
 }
 
-std::string read_string_value(json::Stream& s, const char* name) {
+std::string read_string_value(io::json::Stream& s, const char* name) {
   s.peek();
   const uint64_t at = s.offset();
   const std::string text = s.capture_value();
-  json::Cursor v(text, at);
-  if (v.peek_type() != json::Type::kString) v.fail(std::string("\"") + name + "\" must be a string");
+  io::json::Cursor v(text, at);
+  if (v.peek_type() != io::json::Type::kString) v.fail(std::string("\"") + name + "\" must be a string");
   return v.read_string();
 }
 
@@ -132,7 +133,7 @@ void check_table_exists(const std::string& path) {
   }
 }
 
-void throw_table_error(json::Stream& stream, const std::string& path, const json::SyntaxError& e) {
+void throw_table_error(io::json::Stream& stream, const std::string& path, const io::json::SyntaxError& e) {
   const auto [line, column] = stream.line_column(e.offset);
   throw input_error(path, "line " + std::to_string(line) + ", column " + std::to_string(column) + ": " + e.message);
 }

@@ -35,7 +35,7 @@ geometry::Rigid3 read_pose(const std::vector<double>& rotation, const std::vecto
   try {
     return geometry::Rigid3::from_lists(rotation, translation);
   } catch (const Error& e) {
-    throw json::SyntaxError(r.record_offset(), "record " + std::to_string(r.index()) + ": " + e.what());
+    throw io::json::SyntaxError(r.record_offset(), "record " + std::to_string(r.index()) + ": " + e.what());
   }
 }
 

@@ -9,15 +9,15 @@
 #include "flexmap/core/atomic_file.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/progress.h"
-#include "flexmap/data/av2/arrow_writer.h"
 #include "flexmap/data/synthetic/nuscenes_writer.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
+#include "flexmap/io/arrow/arrow_writer.h"
 
 namespace flexmap::data::synthetic {
 namespace {
 
-using av2::Column;
-using av2::ColumnType;
+using io::arrow::Column;
+using io::arrow::ColumnType;
 using Json = nlohmann::ordered_json;
 namespace fs = std::filesystem;
 
@@ -47,7 +47,7 @@ const char* mark_type(const Divider& d) {
 }
 
 // A pose table (sensor_name or timestamp_ns first, then qw qx qy qz tx_m ty_m tz_m).
-void add_pose_columns(av2::Table& t, const std::vector<geometry::Rigid3>& poses) {
+void add_pose_columns(io::arrow::Table& t, const std::vector<geometry::Rigid3>& poses) {
   std::vector<double> c[7];
   for (const auto& p : poses) {
     const Eigen::Vector4d q = p.quaternion_wxyz();
@@ -55,11 +55,11 @@ void add_pose_columns(av2::Table& t, const std::vector<geometry::Rigid3>& poses)
     for (int k = 0; k < 3; ++k) c[4 + k].push_back(p.translation[k]);
   }
   const char* names[7] = {"qw", "qx", "qy", "qz", "tx_m", "ty_m", "tz_m"};
-  for (int k = 0; k < 7; ++k) t.add(Column::floats(names[k], ColumnType::kFloat64, c[k]));
+  for (int k = 0; k < 7; ++k) t.add(io::arrow::Column::floats(names[k], io::arrow::ColumnType::kFloat64, c[k]));
 }
 
 // A small sweep: a 2 m grid of ground points within 20 m (ego frame; up_lidar at the ego origin).
-av2::Table sweep_table() {
+io::arrow::Table sweep_table() {
   std::vector<double> x, y, z;
   std::vector<int64_t> intensity, laser, offset;
   for (int i = -10; i <= 10; ++i) {
@@ -72,13 +72,13 @@ av2::Table sweep_table() {
       offset.push_back((i + 10) * 1000);
     }
   }
-  av2::Table t;
-  t.add(Column::floats("x", ColumnType::kFloat16, x))
-      .add(Column::floats("y", ColumnType::kFloat16, y))
-      .add(Column::floats("z", ColumnType::kFloat16, z))
-      .add(Column::integers("intensity", ColumnType::kUInt8, intensity))
-      .add(Column::integers("laser_number", ColumnType::kUInt8, laser))
-      .add(Column::integers("offset_ns", ColumnType::kInt32, offset));
+  io::arrow::Table t;
+  t.add(io::arrow::Column::floats("x", io::arrow::ColumnType::kFloat16, x))
+      .add(io::arrow::Column::floats("y", io::arrow::ColumnType::kFloat16, y))
+      .add(io::arrow::Column::floats("z", io::arrow::ColumnType::kFloat16, z))
+      .add(io::arrow::Column::integers("intensity", io::arrow::ColumnType::kUInt8, intensity))
+      .add(io::arrow::Column::integers("laser_number", io::arrow::ColumnType::kUInt8, laser))
+      .add(io::arrow::Column::integers("offset_ns", io::arrow::ColumnType::kInt32, offset));
   return t;
 }
 
@@ -91,7 +91,7 @@ struct Av2Writer {
   Json splits = {{"train", Json::array()}, {"val", Json::array()}};
   Av2WriteSummary summary;
   std::vector<int> params;
-  const std::string sweep_bytes = av2::serialize_arrow_file(sweep_table());
+  const std::string sweep_bytes = io::arrow::serialize_arrow_file(sweep_table());
 
   void write_split(Split split) {
     const SyntheticDataset dataset(options, split);
@@ -139,24 +139,24 @@ struct Av2Writer {
       extrinsics.push_back(cam.cam_to_ego);
       fs::create_directories(log / "sensors" / "cameras" / cam.name);
     }
-    av2::Table intrinsics;
-    intrinsics.add(Column::strings("sensor_name", names))
-        .add(Column::floats("fx_px", ColumnType::kFloat64, fx))
-        .add(Column::floats("fy_px", ColumnType::kFloat64, fy))
-        .add(Column::floats("cx_px", ColumnType::kFloat64, cx))
-        .add(Column::floats("cy_px", ColumnType::kFloat64, cy))
-        .add(Column::floats("k1", ColumnType::kFloat64, zero))
-        .add(Column::floats("k2", ColumnType::kFloat64, zero))
-        .add(Column::floats("k3", ColumnType::kFloat64, zero))
-        .add(Column::integers("height_px", ColumnType::kUInt16, height))
-        .add(Column::integers("width_px", ColumnType::kUInt16, width));
-    av2::write_arrow_file((log / "calibration" / "intrinsics.feather").string(), intrinsics);
+    io::arrow::Table intrinsics;
+    intrinsics.add(io::arrow::Column::strings("sensor_name", names))
+        .add(io::arrow::Column::floats("fx_px", io::arrow::ColumnType::kFloat64, fx))
+        .add(io::arrow::Column::floats("fy_px", io::arrow::ColumnType::kFloat64, fy))
+        .add(io::arrow::Column::floats("cx_px", io::arrow::ColumnType::kFloat64, cx))
+        .add(io::arrow::Column::floats("cy_px", io::arrow::ColumnType::kFloat64, cy))
+        .add(io::arrow::Column::floats("k1", io::arrow::ColumnType::kFloat64, zero))
+        .add(io::arrow::Column::floats("k2", io::arrow::ColumnType::kFloat64, zero))
+        .add(io::arrow::Column::floats("k3", io::arrow::ColumnType::kFloat64, zero))
+        .add(io::arrow::Column::integers("height_px", io::arrow::ColumnType::kUInt16, height))
+        .add(io::arrow::Column::integers("width_px", io::arrow::ColumnType::kUInt16, width));
+    io::arrow::write_arrow_file((log / "calibration" / "intrinsics.feather").string(), intrinsics);
     names.push_back("up_lidar");
     extrinsics.push_back(geometry::Rigid3::identity());
-    av2::Table sensors;
-    sensors.add(Column::strings("sensor_name", names));
+    io::arrow::Table sensors;
+    sensors.add(io::arrow::Column::strings("sensor_name", names));
     add_pose_columns(sensors, extrinsics);
-    av2::write_arrow_file((log / "calibration" / "egovehicle_SE3_sensor.feather").string(), sensors);
+    io::arrow::write_arrow_file((log / "calibration" / "egovehicle_SE3_sensor.feather").string(), sensors);
     // Samples: a sweep, the images, and a pose at the sweep and at every image timestamp.
     fs::create_directories(log / "sensors" / "lidar");
     std::vector<int64_t> pose_t;
@@ -187,10 +187,10 @@ struct Av2Writer {
       ++summary.samples;
       progress.advance();
     }
-    av2::Table city;
-    city.add(Column::integers("timestamp_ns", ColumnType::kInt64, pose_t));
+    io::arrow::Table city;
+    city.add(io::arrow::Column::integers("timestamp_ns", io::arrow::ColumnType::kInt64, pose_t));
     add_pose_columns(city, poses);
-    av2::write_arrow_file((log / "city_SE3_egovehicle.feather").string(), city);
+    io::arrow::write_arrow_file((log / "city_SE3_egovehicle.feather").string(), city);
     ++summary.logs;
   }
 };

@@ -7,7 +7,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "flexmap/core/error.h"
-#include "flexmap/data/synthetic/random.h"
+#include "flexmap/core/random.h"
+#include "flexmap/data/synthetic/random_streams.h"
 
 namespace flexmap::data::synthetic {
 namespace {

@@ -11,7 +11,7 @@
 #include "flexmap/core/atomic_file.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/progress.h"
-#include "flexmap/data/synthetic/random.h"
+#include "flexmap/core/random.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
 
 namespace flexmap::data::synthetic {

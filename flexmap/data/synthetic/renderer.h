@@ -10,8 +10,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "flexmap/core/random.h"
 #include "flexmap/data/synthetic/ground_texture.h"
-#include "flexmap/data/synthetic/random.h"
 #include "flexmap/data/synthetic/synthetic_options.h"
 #include "flexmap/geometry/camera.h"
 #include "flexmap/geometry/transform.h"

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "flexmap/data/synthetic/random.h"
+#include "flexmap/core/random.h"
 #include "flexmap/data/synthetic/synthetic_options.h"
 #include "flexmap/geometry/camera.h"
 

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "flexmap/core/error.h"
-#include "flexmap/data/synthetic/random.h"
+#include "flexmap/core/random.h"
 
 namespace flexmap::data::synthetic {
 namespace {

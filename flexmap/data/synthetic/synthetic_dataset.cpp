@@ -5,7 +5,8 @@
 #include <optional>
 
 #include "flexmap/core/error.h"
-#include "flexmap/data/synthetic/random.h"
+#include "flexmap/core/random.h"
+#include "flexmap/data/synthetic/random_streams.h"
 #include "flexmap/data/synthetic/rigs.h"
 #include "flexmap/data/synthetic/synthetic_factory.h"
 

@@ -4,7 +4,7 @@
 // path. The ego reference point stays on the ground (z = 0), so ego -> global is planar (x, y, yaw).
 #include <cstdint>
 
-#include "flexmap/data/synthetic/random.h"
+#include "flexmap/core/random.h"
 #include "flexmap/data/synthetic/road_network.h"
 #include "flexmap/data/synthetic/synthetic_options.h"
 #include "flexmap/geometry/transform.h"

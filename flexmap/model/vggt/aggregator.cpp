@@ -6,9 +6,9 @@
 #include <ATen/Parallel.h>
 
 #include "flexmap/core/error.h"
-#include "flexmap/core/state_dict.h"
 #include "flexmap/core/threading/blas.h"
-#include "flexmap/model/vggt/activation_checkpoint.h"
+#include "flexmap/io/state_dict.h"
+#include "flexmap/model/layers/activation_checkpoint.h"
 
 namespace flexmap::model::vggt {
 namespace {
@@ -64,10 +64,10 @@ void AggregatorImpl::load_checkpoint(const std::string& path) {
 }
 
 void AggregatorImpl::load_checkpoint(const std::string& path, const std::string& prefix, bool strict) {
-  LoadOptions lo;
+  io::LoadOptions lo;
   lo.prefix = prefix;
   lo.strict = strict;
-  load_state_dict(*this, path, lo);
+  io::load_state_dict(*this, path, lo);
 }
 
 void AggregatorImpl::set_frozen(bool frozen) {

@@ -7,9 +7,9 @@
 
 #include <torch/torch.h>
 
-#include "flexmap/model/vggt/attention.h"
-#include "flexmap/model/vggt/layers.h"
-#include "flexmap/model/vggt/rope.h"
+#include "flexmap/model/layers/attention.h"
+#include "flexmap/model/layers/layers.h"
+#include "flexmap/model/layers/rope.h"
 
 namespace flexmap::model::vggt {
 

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "flexmap/core/error.h"
-#include "flexmap/model/vggt/activation_checkpoint.h"
+#include "flexmap/model/layers/activation_checkpoint.h"
 
 namespace flexmap::model::vggt {
 

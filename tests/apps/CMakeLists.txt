@@ -1,3 +1,0 @@
-flexmap_test(apps TORCH test_apps.cpp test_reliability.cpp test_distributed.cpp)
-add_dependencies(test_apps flexmap_env flexmap_train flexmap_eval flexmap_export flexmap_infer flexmap_bench flexmap_synth flexmap_prepare)
-target_compile_definitions(test_apps PRIVATE FLEXMAP_APP_DIR="$<TARGET_FILE_DIR:flexmap_train>")

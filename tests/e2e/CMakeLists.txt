@@ -1,0 +1,3 @@
+flexmap_test(e2e TORCH test_apps.cpp test_reliability.cpp test_distributed.cpp)
+add_dependencies(test_e2e flexmap_env flexmap_train flexmap_eval flexmap_export flexmap_infer flexmap_bench flexmap_synth flexmap_prepare)
+target_compile_definitions(test_e2e PRIVATE FLEXMAP_APP_DIR="$<TARGET_FILE_DIR:flexmap_train>")

@@ -1,0 +1,16 @@
+flexmap_test(evaluation
+  test_result_file.cpp
+  test_result_file_io.cpp
+  test_frame_codec.cpp
+  test_result_file_mutation.cpp
+  test_chamfer.cpp
+  test_average_precision.cpp
+  test_ego_predictions.cpp
+  test_evaluator.cpp
+  test_streamed_evaluation.cpp
+  test_miou.cpp
+  test_scene_map.cpp
+  test_report.cpp
+  test_axis_ticks.cpp
+  test_drawing.cpp
+)
