@@ -88,44 +88,33 @@ class PredictionMatcher final : public FrameConsumer {
     check_meta(gt.meta, gt.source, options, bev_range);
     std::set<std::string> streams;
     const size_t n = gt.frames.size();
-    sample_uses_.resize(n);
+    frames_ = std::make_unique<FrameState[]>(n);
     for (size_t ci = 0; ci < configs.size(); ++ci) {
       const NamedConfig& c = configs[ci];
-      samples_.push_back(config_samples(gt, c));
-      notes_.push_back(miou_note(options, samples_.back()));
+      ConfigState& cs = config_states_.emplace_back();
+      cs.samples = config_samples(gt, c);
+      cs.note = miou_note(options, cs.samples);
       streams.insert(c.second.begin(), c.second.end());
-      views_left_.emplace_back();
-      miou_counts_.emplace_back();
-      scene_maps_.emplace_back();
-      if (!notes_.back().empty()) continue;
+      if (!cs.note.empty()) continue;
       needs_predictions_ = true;
-      const auto& samples = samples_.back();
-      views_left_.back() = std::make_unique<std::atomic<int>[]>(samples.size());
+      cs.views_left = std::make_unique<std::atomic<int>[]>(cs.samples.size());
       // Computed when the GT frames carry "scene" and "ego_pose" too (else a note and a warning).
-      scene_maps_.back() = std::make_unique<SceneMapMiou>(samples, bev_range, miou_settings_);
-      miou_counts_.back().assign(2, std::vector<int64_t>(static_cast<size_t>(s_.num_classes), 0));
-      for (size_t si = 0; si < samples.size(); ++si) {
-        views_left_.back()[si] = static_cast<int>(samples[si].size());
-        for (const ResultFrame* f : samples[si]) sample_uses_[gt_position(f)].emplace_back(ci, si);
+      cs.scene_map = std::make_unique<SceneMapMiou>(cs.samples, bev_range, miou_settings_);
+      cs.miou_counts.assign(2, std::vector<int64_t>(static_cast<size_t>(s_.num_classes), 0));
+      for (size_t si = 0; si < cs.samples.size(); ++si) {
+        cs.views_left[si] = static_cast<int>(cs.samples[si].size());
+        for (const ResultFrame* f : cs.samples[si]) frames_[gt_position(f)].uses.emplace_back(ci, si);
       }
     }
     gt_index_.reserve(n);
-    evaluated_.assign(n, false);
     for (size_t i = 0; i < n; ++i) {
       const ResultFrame& f = gt.frames[i];
+      FrameState& fs = frames_[i];
       gt_index_.emplace(frame_key(f.sample, f.view), i);
-      evaluated_[i] = streams.count(f.view) > 0;
-      num_evaluated_ += evaluated_[i] ? 1 : 0;
+      fs.evaluated = streams.count(f.view) > 0;
+      fs.uses_left = static_cast<int>(fs.uses.size());
+      num_evaluated_ += fs.evaluated ? 1 : 0;
     }
-    matches_.resize(n);
-    claimed_ = std::make_unique<std::atomic<bool>[]>(n);
-    uses_left_ = std::make_unique<std::atomic<int>[]>(n);
-    for (size_t i = 0; i < n; ++i) {
-      claimed_[i] = false;
-      uses_left_[i] = static_cast<int>(sample_uses_[i].size());
-    }
-    pred_of_.assign(n, nullptr);
-    for_caller_.assign(n, false);
     // Progress only for runs long enough to need it (a few thousand frames take about a second).
     if (num_evaluated_ >= 4096) {
       progress_.emplace("eval", static_cast<int64_t>(num_evaluated_),
@@ -140,10 +129,10 @@ class PredictionMatcher final : public FrameConsumer {
   void set_keep(Keep keep, const std::unordered_set<std::string>* for_caller = nullptr) {
     keep_ = keep;
     if (keep_ != Keep::kCopy) return;
-    kept_.resize(gt_.frames.size());
     for (size_t i = 0; i < gt_.frames.size(); ++i) {
-      for_caller_[i] = evaluated_[i] && (for_caller == nullptr ||
-                                         for_caller->count(frame_key(gt_.frames[i].sample, gt_.frames[i].view)) > 0);
+      frames_[i].for_caller =
+          frames_[i].evaluated &&
+          (for_caller == nullptr || for_caller->count(frame_key(gt_.frames[i].sample, gt_.frames[i].view)) > 0);
     }
   }
 
@@ -167,24 +156,23 @@ class PredictionMatcher final : public FrameConsumer {
       }
       return;
     }
-    const size_t i = it->second;
+    FrameState& fs = frames_[it->second];
     // A duplicate frame (reported by the reader or evaluate()) is matched once.
-    if (!evaluated_[i] || claimed_[i].exchange(true)) return;
-    matches_[i] = match_frame(f.elements, gt_.frames[i].elements, s_, key);
+    if (!fs.evaluated || fs.claimed.exchange(true)) return;
+    fs.match = match_frame(f.elements, gt_.frames[it->second].elements, s_, key);
     if (keep_ == Keep::kReference) {
-      pred_of_[i] = &f;
-    } else if (keep_ == Keep::kCopy && (for_caller_[i] || !sample_uses_[i].empty())) {
-      ResultFrame& k = kept_[i];
-      k.sample = f.sample;
-      k.view = f.view;
+      fs.pred = &f;
+    } else if (keep_ == Keep::kCopy && (fs.for_caller || !fs.uses.empty())) {
+      fs.kept.sample = f.sample;
+      fs.kept.view = f.view;
       for (const ResultElement& e : f.elements) {
-        if (e.score >= options_.score_threshold()) k.elements.push_back(e);
+        if (e.score >= options_.score_threshold()) fs.kept.elements.push_back(e);
       }
-      pred_of_[i] = &k;
+      fs.pred = &fs.kept;
     }
-    // The release of this fetch_sub publishes pred_of_[i] to the thread that completes the sample.
-    for (const auto& [ci, si] : sample_uses_[i]) {
-      if (views_left_[ci][si].fetch_sub(1) == 1) add_sample_miou(ci, si);
+    // The release of this fetch_sub publishes fs.pred to the thread that completes the sample.
+    for (const auto& [ci, si] : fs.uses) {
+      if (config_states_[ci].views_left[si].fetch_sub(1) == 1) add_sample_miou(ci, si);
     }
     if (progress_ && (matched_.fetch_add(1) + 1) % 256 == 0) {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -203,17 +191,18 @@ class PredictionMatcher final : public FrameConsumer {
     result.thresholds = options_.thresholds();
     warn_clamped(result);
     for (size_t ci = 0; ci < configs_.size(); ++ci) {
+      const ConfigState& cs = config_states_[ci];
       ConfigMetrics cm;
       cm.name = configs_[ci].first;
       cm.streams = configs_[ci].second;
-      cm.num_samples = static_cast<int64_t>(samples_[ci].size());
-      add_ap_metrics(cm, samples_[ci]);
-      cm.miou_note = notes_[ci];
+      cm.num_samples = static_cast<int64_t>(cs.samples.size());
+      add_ap_metrics(cm, cs.samples);
+      cm.miou_note = cs.note;
       if (cm.miou_note.empty()) {
-        cm.miou = miou_from_counts(miou_counts_[ci][0], miou_counts_[ci][1]);
-        cm.scene_miou_note = scene_maps_[ci]->note();
+        cm.miou = miou_from_counts(cs.miou_counts[0], cs.miou_counts[1]);
+        cm.scene_miou_note = cs.scene_map->note();
         if (cm.scene_miou_note.empty()) {
-          cm.scene_miou = scene_maps_[ci]->result();
+          cm.scene_miou = cs.scene_map->result();
         } else {
           result.warnings.push_back(cm.name + ": " + cm.scene_miou_note);
         }
@@ -232,8 +221,8 @@ class PredictionMatcher final : public FrameConsumer {
     ResultFile out;
     out.meta = pred_meta_;
     out.source = pred_source_;
-    for (size_t i = 0; i < kept_.size(); ++i) {
-      if (for_caller_[i]) out.frames.push_back(std::move(kept_[i]));
+    for (size_t i = 0; i < gt_.frames.size(); ++i) {
+      if (frames_[i].for_caller) out.frames.push_back(std::move(frames_[i].kept));
     }
     return out;
   }
@@ -251,7 +240,7 @@ class PredictionMatcher final : public FrameConsumer {
     int64_t missing = 0;
     std::string first_missing;
     for (size_t i = 0; i < gt_.frames.size(); ++i) {
-      if (evaluated_[i] && !claimed_[i] && missing++ == 0) {
+      if (frames_[i].evaluated && !frames_[i].claimed && missing++ == 0) {
         first_missing = frame_key(gt_.frames[i].sample, gt_.frames[i].view);
       }
     }
@@ -266,7 +255,8 @@ class PredictionMatcher final : public FrameConsumer {
   // The warning about points clamped onto the bev_range border, if any.
   void warn_clamped(EvalResult& result) const {
     int64_t clamped = 0;
-    for (size_t i = 0; i < matches_.size(); ++i) clamped += evaluated_[i] ? matches_[i].clamped_points : 0;
+    for (size_t i = 0; i < gt_.frames.size(); ++i)
+      clamped += frames_[i].evaluated ? frames_[i].match.clamped_points : 0;
     if (clamped > 0) {
       result.warnings.push_back(std::to_string(clamped) +
                                 " point(s) of predictions / ground truth lay outside bev_range "
@@ -280,7 +270,7 @@ class PredictionMatcher final : public FrameConsumer {
     for (size_t v = 0; v < cm.streams.size(); ++v) {
       std::vector<const FrameMatch*> frames;
       frames.reserve(samples.size());
-      for (const auto& views : samples) frames.push_back(&matches_[gt_position(views[v])]);
+      for (const auto& views : samples) frames.push_back(&frames_[gt_position(views[v])].match);
       per_stream.push_back(stream_metrics(frames, s_));
       cm.per_view[cm.streams[v]] = per_stream.back();
     }
@@ -291,26 +281,27 @@ class PredictionMatcher final : public FrameConsumer {
   // Sample si of configuration ci has all its views: its mIoU pixel counts are added, and the
   // copies no other sample needs are dropped.
   void add_sample_miou(size_t ci, size_t si) {
-    const std::vector<const ResultFrame*>& views = samples_[ci][si];
+    ConfigState& cs = config_states_[ci];
+    const std::vector<const ResultFrame*>& views = cs.samples[si];
     std::vector<const ResultFrame*> preds;
-    for (const ResultFrame* f : views) preds.push_back(pred_of_[gt_position(f)]);
+    for (const ResultFrame* f : views) preds.push_back(frames_[gt_position(f)].pred);
     const size_t nc = static_cast<size_t>(s_.num_classes);
     std::vector<int64_t> inter(nc, 0), uni(nc, 0);
     accumulate_sample(views, preds, miou_settings_, inter, uni);
-    scene_maps_[ci]->add_sample(si, preds);
+    cs.scene_map->add_sample(si, preds);
     {
       std::lock_guard<std::mutex> lock(mutex_);
       for (size_t c = 0; c < nc; ++c) {
-        miou_counts_[ci][0][c] += inter[c];
-        miou_counts_[ci][1][c] += uni[c];
+        cs.miou_counts[0][c] += inter[c];
+        cs.miou_counts[1][c] += uni[c];
       }
     }
     if (keep_ != Keep::kCopy) return;
     for (const ResultFrame* f : views) {
-      const size_t g = gt_position(f);
-      if (uses_left_[g].fetch_sub(1) == 1 && !for_caller_[g]) {
-        ResultFrame().elements.swap(kept_[g].elements);  // frees them
-        pred_of_[g] = nullptr;
+      FrameState& fs = frames_[gt_position(f)];
+      if (fs.uses_left.fetch_sub(1) == 1 && !fs.for_caller) {
+        ResultFrame().elements.swap(fs.kept.elements);  // frees them
+        fs.pred = nullptr;
       }
     }
   }
@@ -321,29 +312,38 @@ class PredictionMatcher final : public FrameConsumer {
   const std::vector<double>& bev_range_;
   const MatchSettings s_;
   const MiouSettings miou_settings_;
-  std::vector<std::vector<std::vector<const ResultFrame*>>> samples_;  // [config] config_samples
-  std::vector<std::string> notes_;                                     // [config] miou_note
+  // One configuration: its samples (config_samples), why its mIoU is not computed ("" when it is)
+  // and, when it is, the views each sample still waits for, the [intersection, union] pixel counts
+  // per class and the scene-level mIoU.
+  struct ConfigState {
+    std::vector<std::vector<const ResultFrame*>> samples;
+    std::string note;
+    std::unique_ptr<std::atomic<int>[]> views_left;  // [sample]
+    std::vector<std::vector<int64_t>> miou_counts;   // [2][class]
+    std::unique_ptr<SceneMapMiou> scene_map;         // null when the mIoU is not computed
+  };
+  // One GT frame. evaluated, uses and for_caller are set before the frames arrive (read-only
+  // after); match, pred and kept are written once, by the thread that claimed the frame.
+  struct FrameState {
+    bool evaluated = false;                       // its stream is evaluated
+    bool for_caller = false;                      // kept for kept_predictions()
+    std::vector<std::pair<size_t, size_t>> uses;  // the (configuration, sample) pairs that draw it
+    std::atomic<bool> claimed{false};
+    std::atomic<int> uses_left{0};  // samples that have not drawn it yet
+    FrameMatch match;
+    const ResultFrame* pred = nullptr;  // its prediction frame for the mIoU (kReference, kCopy)
+    ResultFrame kept;                   // kCopy: the copy pred points to
+  };
+
+  std::vector<ConfigState> config_states_;            // [config]
+  std::unique_ptr<FrameState[]> frames_;              // [GT frame]
+  std::unordered_map<std::string, size_t> gt_index_;  // frame key -> GT frame
   bool needs_predictions_ = false;
-  // mIoU: per GT frame the (configuration, sample) pairs that draw it; per configuration the views
-  // each sample still waits for and the [intersection, union] pixel counts.
-  std::vector<std::vector<std::pair<size_t, size_t>>> sample_uses_;
-  std::vector<std::unique_ptr<std::atomic<int>[]>> views_left_;
-  std::vector<std::vector<std::vector<int64_t>>> miou_counts_;
-  std::vector<std::unique_ptr<SceneMapMiou>> scene_maps_;  // [config] scene-level mIoU (null when off)
-  std::unordered_map<std::string, size_t> gt_index_;       // frame key -> GT frame
-  std::vector<bool> evaluated_;                            // [GT frame] its stream is evaluated (read-only)
   size_t num_evaluated_ = 0;
   Keep keep_ = Keep::kNone;
   ResultMeta pred_meta_;
   std::string pred_source_;
-  // Per GT frame, each written once by the thread that claimed it.
-  std::vector<FrameMatch> matches_;
-  std::unique_ptr<std::atomic<bool>[]> claimed_;
-  std::vector<const ResultFrame*> pred_of_;
-  std::vector<ResultFrame> kept_;
-  std::unique_ptr<std::atomic<int>[]> uses_left_;  // [GT frame] samples that have not drawn it yet
-  std::vector<bool> for_caller_;                   // [GT frame] kept for kept_predictions() (read-only)
-  std::mutex mutex_;                               // guards the orphans, the progress and the mIoU counts
+  std::mutex mutex_;  // guards the orphans, the progress and the mIoU counts
   int64_t orphans_ = 0;
   size_t first_orphan_index_ = 0;
   std::string first_orphan_;
