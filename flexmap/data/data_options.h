@@ -44,7 +44,8 @@ struct DataOptions {
  public:
   template <class V> void visit(V& v) {
     FLEXMAP_FIELDS(v, dataset, image_size, gt, camera_configs, synthetic, nuscenes, av2)
-    check_choice(v, "dataset", dataset(), {"synthetic", "nuscenes", "av2"});
+    // `dataset` is one of the registry's names (flexmap/data/registry/dataset_registry.h), checked
+    // when an experiment is loaded (experiment/experiment_config.cpp) and by data::make_dataset.
     v.check(image_size().size() == 2, "image_size", "must be [H, W]");
     v.check(image_size().size() == 2 && image_size()[0] > 0 && image_size()[0] % 14 == 0 && image_size()[1] > 0 &&
                 image_size()[1] % 14 == 0,

@@ -1,6 +1,7 @@
 #include "flexmap/data/dataset_index.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
@@ -8,6 +9,11 @@
 #include "flexmap/core/error.h"
 
 namespace flexmap::data {
+
+void fail_with_problems(const std::vector<Problem>& problems, const std::string& root) {
+  for (const auto& p : problems) std::fprintf(stderr, "problem: %s\n", p.str().c_str());
+  throw input_error(root, std::to_string(problems.size()) + " problem(s) found (listed above)");
+}
 
 std::vector<std::string> read_split_list(const std::string& split_file, const std::string& split,
                                          const std::string& option) {

@@ -15,6 +15,10 @@ struct Problem {
   std::string str() const { return where + ": " + what; }
 };
 
+// Prints every problem to stderr ("problem: <where>: <what>"), then throws flexmap::Error (input)
+// naming `root` and their count: a preflight's end when it found any.
+[[noreturn]] void fail_with_problems(const std::vector<Problem>& problems, const std::string& root);
+
 // The names of `split` in a split file (a JSON object: split name -> list of names). Throws
 // flexmap::Error naming the file (and `option`, the config key that chose it) for a missing file,
 // malformed JSON or an unknown split.

@@ -8,7 +8,7 @@ flexmap_area(experiment TORCH
     env_info.cpp
     export_settings.cpp
   DEPS
-    flexmap_core flexmap_distributed flexmap_deploy opencv_core GEOS::geos_c spdlog::spdlog
+    flexmap_core flexmap_distributed flexmap_data_registry flexmap_deploy opencv_core GEOS::geos_c spdlog::spdlog
 )
 # A CUDA build of libtorch (TorchConfig found libc10_cuda): the CUDA allocator's statistics.
 if(C10_CUDA_LIBRARY)

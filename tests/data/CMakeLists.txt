@@ -21,4 +21,5 @@ flexmap_test(data
   av2/test_av2_log.cpp
   av2/test_av2_dataset.cpp
   av2/test_av2_mutation.cpp
+  registry/test_dataset_registry.cpp
 )

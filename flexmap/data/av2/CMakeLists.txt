@@ -10,6 +10,7 @@ flexmap_area(data_av2
     av2_dataset.cpp
     av2_preflight.cpp
     log_views.cpp
+    av2_entry.cpp
   DEPS
     flexmap_data flexmap_io flexmap_geometry flexmap_core opencv_core nlohmann_json::nlohmann_json
 )

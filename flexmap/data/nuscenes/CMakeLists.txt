@@ -9,6 +9,7 @@ flexmap_area(data_nuscenes
     nuscenes_gt.cpp
     nuscenes_dataset.cpp
     preflight.cpp
+    nuscenes_entry.cpp
   DEPS
     flexmap_data flexmap_io flexmap_geometry flexmap_core opencv_core nlohmann_json::nlohmann_json
 )

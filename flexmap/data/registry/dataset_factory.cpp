@@ -1,18 +1,18 @@
 #include "flexmap/data/registry/dataset_factory.h"
 
 #include "flexmap/core/error.h"
-#include "flexmap/data/av2/av2_dataset.h"
-#include "flexmap/data/nuscenes/nuscenes_dataset.h"
-#include "flexmap/data/synthetic/synthetic_factory.h"
+#include "flexmap/core/text.h"
+#include "flexmap/data/registry/dataset_registry.h"
 
 namespace flexmap::data {
 
 std::shared_ptr<const Dataset> make_dataset(const DataOptions& options, Split split) {
-  if (options.dataset() == "synthetic") return synthetic::make_synthetic_dataset(options, split);
-  if (options.dataset() == "nuscenes") return nuscenes::make_nuscenes_dataset(options, split);
-  if (options.dataset() == "av2") return av2::make_av2_dataset(options, split);
-  throw config_error("", "data.dataset",
-                     "no reader for '" + options.dataset() + "' (synthetic, nuscenes and av2 have one)");
+  const DatasetEntry* entry = find_dataset(options.dataset());
+  if (entry == nullptr) {
+    throw config_error("", "data.dataset",
+                       "no reader for '" + options.dataset() + "' (registered: " + join(dataset_names()) + ")");
+  }
+  return entry->make(options, split);
 }
 
 }  // namespace flexmap::data

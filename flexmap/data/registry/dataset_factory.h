@@ -6,7 +6,8 @@
 
 namespace flexmap::data {
 
-// Throws flexmap::Error (config, key data.dataset) for a dataset that has no reader yet.
+// The registry's entry named by data.dataset makes it (dataset_registry.h). Throws flexmap::Error
+// (config, key data.dataset) for a name the registry does not know.
 std::shared_ptr<const Dataset> make_dataset(const DataOptions& options, Split split);
 
 }  // namespace flexmap::data

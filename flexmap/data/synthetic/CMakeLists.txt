@@ -10,6 +10,7 @@ flexmap_area(data_synthetic
     sample_drawing.cpp
     nuscenes_writer.cpp
     av2_writer.cpp
+    synthetic_entry.cpp
   DEPS
     flexmap_data flexmap_io flexmap_geometry flexmap_core opencv_core opencv_imgproc opencv_imgcodecs
     nlohmann_json::nlohmann_json
