@@ -1,4 +1,3 @@
-#include <cstring>
 #include <memory>
 
 #include "flexmap/core/memory_usage.h"
@@ -11,7 +10,10 @@ TEST_CASE("resident memory and its peak follow a touched allocation", "[core][me
   constexpr size_t kMib = 128;
   {
     std::unique_ptr<char[]> block(new char[kMib << 20]);
-    std::memset(block.get(), 1, kMib << 20);  // touched: resident
+    // Touched page by page through a volatile pointer: resident, and an allocation the compiler
+    // cannot elide (GCC 16 removed a new + memset + delete whose bytes nobody read).
+    volatile char* bytes = block.get();
+    for (size_t i = 0; i < (kMib << 20); i += 4096) bytes[i] = 1;
     CHECK(flexmap::resident_mib() >= before + 0.9 * kMib);
     CHECK(flexmap::peak_resident_mib() >= before + 0.9 * kMib);
   }
