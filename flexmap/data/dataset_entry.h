@@ -7,6 +7,8 @@
 #include <memory>
 #include <string>
 
+#include <spdlog/spdlog.h>
+
 #include "flexmap/data/dataset.h"
 
 namespace flexmap::data {
@@ -24,5 +26,17 @@ struct DatasetEntry {
   std::function<std::string(const DataOptions&)> cache_folder;
   std::function<std::string(const DataOptions&)> val_split;
 };
+
+// The end of a `prepare`: both splits of dataset class D built (each builds or loads its GT cache,
+// logged), the val split returned. D is a reader with a gt_cache() (nuScenes, AV2).
+template <class D> std::shared_ptr<const D> build_split_caches(const DataOptions& options) {
+  std::shared_ptr<const D> val;
+  for (const Split split : {Split::kTrain, Split::kVal}) {
+    auto d = std::make_shared<const D>(options, split);
+    spdlog::info("GT cache {}: {} samples, {} elements", split_name(split), d->size(), d->gt_cache().num_elements());
+    if (split == Split::kVal) val = d;
+  }
+  return val;
+}
 
 }  // namespace flexmap::data

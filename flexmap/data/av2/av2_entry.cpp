@@ -26,13 +26,7 @@ std::shared_ptr<const Dataset> prepare(const DataOptions& options) {
   }
   spdlog::info("logs indexed in {:.1f} s; {} map archives checked", report.seconds, report.maps_checked);
   if (!report.problems.empty()) fail_with_problems(report.problems, a.root());
-  std::shared_ptr<const Av2Dataset> val;
-  for (const Split split : {Split::kTrain, Split::kVal}) {
-    auto d = std::make_shared<const Av2Dataset>(options, split);
-    spdlog::info("GT cache {}: {} samples, {} elements", split_name(split), d->size(), d->gt_cache().num_elements());
-    if (split == Split::kVal) val = d;
-  }
-  return val;
+  return build_split_caches<Av2Dataset>(options);
 }
 
 std::string image_path(const Dataset& dataset, int64_t i, size_t v) {

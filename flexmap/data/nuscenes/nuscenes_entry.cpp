@@ -23,13 +23,7 @@ std::shared_ptr<const Dataset> prepare(const DataOptions& options) {
   spdlog::info("tables read in {:.1f} s; {} image files and {} map files checked", report.table_seconds,
                report.images_checked, report.maps_checked);
   if (!report.problems.empty()) fail_with_problems(report.problems, n.root());
-  std::shared_ptr<const NuscenesDataset> val;
-  for (const Split split : {Split::kTrain, Split::kVal}) {
-    auto d = std::make_shared<const NuscenesDataset>(options, split);
-    spdlog::info("GT cache {}: {} samples, {} elements", split_name(split), d->size(), d->gt_cache().num_elements());
-    if (split == Split::kVal) val = d;
-  }
-  return val;
+  return build_split_caches<NuscenesDataset>(options);
 }
 
 std::string image_path(const Dataset& dataset, int64_t i, size_t v) {
