@@ -89,7 +89,7 @@ int run_checkpoint(AppContext& ctx, const std::string& checkpoint) {
   io::load_state_dict(*net, file, lo);
   spdlog::info("model weights from {}", file);
   const auto comm = connect_ranks(opts, ctx.dist, device);
-  inference::evaluate_model(net, opts.data(), opts.eval(), eo, ctx.work_dir, comm.get());
+  inference::evaluate_model(net, opts.data(), opts.eval(), eo, ctx.work_dir, *comm);
   return 0;
 }
 

@@ -51,7 +51,7 @@ int run_train(AppContext& ctx) {
                      {"checkpoint", folder},
                      {"step", std::to_string(step)}};
       const std::string dir = ctx.work_dir + "/eval/iter_" + std::to_string(step);
-      inference::evaluate_model(trainer.model(), opts.data(), opts.eval(), eo, dir, comm.get());
+      inference::evaluate_model(trainer.model(), opts.data(), opts.eval(), eo, dir, *comm);
       metrics = dir;
     }));
   const auto folder = trainer.run(until);

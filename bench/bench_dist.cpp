@@ -66,7 +66,7 @@ int run_rank(const std::string& shapes_file, int steps, double bucket_mb) {
   auto comm = dist::Communicator::connect(env, o, torch::Device(torch::kCPU));
   torch::manual_seed(env.rank);
   for (auto& p : params) p.mutable_grad() = torch::randn_like(p);
-  dist::GradientBuckets buckets(params, bucket_mb);
+  dist::GradientBuckets buckets(params, bucket_mb, /*overlap=*/false, comm->world_size());
   int64_t numel = 0;
   for (const auto& p : params) numel += p.numel();
   std::vector<torch::Tensor> flat = {torch::randn({numel})};
@@ -143,7 +143,7 @@ int run_overlap_rank(const OverlapArgs& a) {
   ways.push_back({"backward alone (no collective)", nullptr, {}, {}, {}});
   for (const double mb : a.bucket_mb) {
     for (const bool overlap : {false, true}) {
-      auto buckets = std::make_unique<dist::GradientBuckets>(params, mb, overlap);
+      auto buckets = std::make_unique<dist::GradientBuckets>(params, mb, overlap, comm->world_size());
       char name[96];
       std::snprintf(name, sizeof(name), "%s, %lld x <= %g MB", overlap ? "overlapped" : "then all-reduce",
                     static_cast<long long>(buckets->num_buckets()), mb);

@@ -189,6 +189,10 @@ std::shared_ptr<Communicator> Communicator::connect(const DistEnv& env, const Di
   return comm;
 }
 
+std::shared_ptr<Communicator> Communicator::local() {
+  return std::shared_ptr<Communicator>(new Communicator(DistEnv{}, DistOptions{}, nullptr, "local", torch::kCPU));
+}
+
 template <class F> void Communicator::guarded(const std::string& what, F&& f) {
   try {
     group_->call(std::forward<F>(f));
@@ -226,6 +230,7 @@ struct Staged {
 }  // namespace
 
 void Communicator::all_reduce_sum(std::vector<torch::Tensor>& tensors, const std::string& what) {
+  if (!group_) return;  // one rank: the sum is the tensors themselves
   Staged staged(tensors, comm_device_);
   guarded(what, [&](auto& pg) {
     for (auto& t : staged.work) {
@@ -243,6 +248,7 @@ struct Communicator::Pending::Work {
 };
 
 Communicator::Pending Communicator::start_all_reduce_sum(const torch::Tensor& tensor, std::string what) {
+  if (!group_) return {};  // one rank: nothing to wait for
   if (tensor.device() != comm_device_ || !tensor.is_contiguous()) {
     throw runtime_error(env_.describe(), what + ": an asynchronous all-reduce needs a contiguous tensor on " +
                                              comm_device_.str() + " (got " + tensor.device().str() + ")");
@@ -268,6 +274,7 @@ void Communicator::Pending::wait() {
 }
 
 void Communicator::broadcast(std::vector<torch::Tensor>& tensors, int root, const std::string& what) {
+  if (!group_) return;
   Staged staged(tensors, comm_device_);
   guarded(what, [&](auto& pg) {
     for (auto& t : staged.work) {
@@ -281,6 +288,7 @@ void Communicator::broadcast(std::vector<torch::Tensor>& tensors, int root, cons
 }
 
 void Communicator::barrier(const std::string& what) {
+  if (!group_) return;
   guarded(what, [&](auto& pg) {
     c10d::BarrierOptions o;
     o.timeout = to_ms(options_.timeout_s());
@@ -289,6 +297,7 @@ void Communicator::barrier(const std::string& what) {
 }
 
 std::vector<std::string> Communicator::gather_bytes(const std::string& bytes, int root, const std::string& what) {
+  if (!group_) return {bytes};
   const int w = env_.world_size;
   // Every rank's size, then the bytes padded to the largest.
   std::vector<torch::Tensor> sizes = {torch::zeros({w}, torch::kInt64)};

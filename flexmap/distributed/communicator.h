@@ -5,8 +5,9 @@
 // dist.timeout_s; a failure (a rank died: its sockets closed; a rank hangs: the timeout) is a
 // flexmap::Error that names this rank and the operation, so no rank waits forever.
 //
-// One process (world size 1) has no communicator: callers hold a null pointer and skip every
-// collective, so the one-process path is unchanged.
+// One process (world size 1) has a local communicator (Communicator::local()): rank 0 of one, its
+// collectives do nothing (a sum over one rank is the rank's own value), so callers have no
+// one-process branch and the one-process path does no extra work.
 #include <chrono>
 #include <memory>
 #include <string>
@@ -26,6 +27,8 @@ class Communicator {
   // Throws flexmap::Error (config) for an unavailable backend, (runtime) when the ranks do not meet.
   static std::shared_ptr<Communicator> connect(const DistEnv& env, const DistOptions& options,
                                                const torch::Device& device);
+  // One process: rank 0 of 1, backend "local", device the CPU; every collective returns at once.
+  static std::shared_ptr<Communicator> local();
   ~Communicator();
   Communicator(const Communicator&) = delete;
   Communicator& operator=(const Communicator&) = delete;
@@ -34,7 +37,7 @@ class Communicator {
   int world_size() const { return env_.world_size; }
   const DistEnv& env() const { return env_; }
   const DistOptions& options() const { return options_; }
-  const std::string& backend() const { return backend_; }  // "gloo" or "nccl"
+  const std::string& backend() const { return backend_; }  // "gloo", "nccl" or "local"
   // Where collective tensors live: the CPU for Gloo, the CUDA device for NCCL.
   const torch::Device& device() const { return comm_device_; }
 
@@ -74,7 +77,7 @@ class Communicator {
 
   DistEnv env_;
   DistOptions options_;
-  std::unique_ptr<Group> group_;
+  std::unique_ptr<Group> group_;  // nullptr: the local communicator
   std::string backend_;
   torch::Device comm_device_;
 };

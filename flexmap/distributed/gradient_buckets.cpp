@@ -9,8 +9,13 @@
 
 namespace flexmap::dist {
 
-GradientBuckets::GradientBuckets(std::vector<torch::Tensor> parameters, double bucket_mb, bool overlap)
+GradientBuckets::GradientBuckets(std::vector<torch::Tensor> parameters, double bucket_mb, bool overlap, int world_size)
     : parameters_(std::move(parameters)), slots_(parameters_.size()), overlap_(overlap), got_(parameters_.size(), 0) {
+  if (world_size == 1) {
+    parameters_.clear();
+    overlap_ = false;
+    return;
+  }
   const auto limit = static_cast<int64_t>(bucket_mb * 1024 * 1024);
   // Open buckets by (device, dtype); a bucket is closed once it reaches the limit. Reverse order:
   // the last parameters (the heads) get their gradients first.
@@ -101,6 +106,7 @@ void GradientBuckets::start_bucket(size_t b) {
 }
 
 void GradientBuckets::all_reduce(Communicator& comm) {
+  if (parameters_.empty()) return;  // one rank (or nothing trainable)
   torch::NoGradGuard no_grad;
   const std::lock_guard<std::mutex> lock(mutex_);
   if (overlap_ && armed_ != &comm) {

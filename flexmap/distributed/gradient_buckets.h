@@ -31,7 +31,9 @@ namespace flexmap::dist {
 
 class GradientBuckets {
  public:
-  GradientBuckets(std::vector<torch::Tensor> parameters, double bucket_mb, bool overlap = false);
+  // world_size 1 (a local communicator): nothing to sum, so no buckets and no hooks; arm() and
+  // all_reduce() return at once and the gradients stay as backward left them.
+  GradientBuckets(std::vector<torch::Tensor> parameters, double bucket_mb, bool overlap, int world_size);
   ~GradientBuckets();  // removes the hooks
   GradientBuckets(const GradientBuckets&) = delete;
   GradientBuckets& operator=(const GradientBuckets&) = delete;

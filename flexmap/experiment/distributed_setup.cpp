@@ -16,7 +16,7 @@ std::string rank_device(const std::string& device, const dist::DistEnv& env) {
 
 std::shared_ptr<dist::Communicator> connect_ranks(const ExperimentOptions& options, const dist::DistEnv& env,
                                                   const std::string& device) {
-  if (!env.distributed()) return nullptr;
+  if (!env.distributed()) return dist::Communicator::local();
   spdlog::info("distributed: {} of {} processes ({}), store {}:{}{}, device {}", env.describe(), env.world_size,
                env.launcher, env.master_addr, env.master_port, env.agent_store ? " (the launcher's)" : "", device);
   return dist::Communicator::connect(env, options.dist(), torch::Device(device));

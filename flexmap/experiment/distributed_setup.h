@@ -15,7 +15,8 @@ namespace flexmap::experiment {
 // local rank); "cpu" and an explicit "cuda:N" stay.
 std::string rank_device(const std::string& device, const dist::DistEnv& env);
 
-// The process group of `env` (nullptr for one process), on `device` with the `dist` options.
+// The process group of `env` (the local communicator for one process), on `device` with the
+// `dist` options.
 std::shared_ptr<dist::Communicator> connect_ranks(const ExperimentOptions& options, const dist::DistEnv& env,
                                                   const std::string& device);
 

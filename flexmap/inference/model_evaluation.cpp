@@ -28,6 +28,7 @@ namespace {
 // contiguous, so that is sample order); the other ranks' files are emptied. The frames travel as
 // exact bytes (evaluation/frame_codec.h).
 void gather_frames(evaluation::ResultFile& file, dist::Communicator& comm, const std::string& what) {
+  if (comm.world_size() == 1) return;  // one rank: every frame is here
   const auto parts = comm.gather_bytes(evaluation::encode_frames(file.frames), 0, what);
   file.frames.clear();
   for (size_t r = 0; r < parts.size(); ++r) {
@@ -41,7 +42,7 @@ void gather_frames(evaluation::ResultFile& file, dist::Communicator& comm, const
 
 evaluation::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& data_options,
                                       const evaluation::EvalOptions& eval_options, const ModelEvalOptions& eo,
-                                      const std::string& dir, dist::Communicator* comm) {
+                                      const std::string& dir, dist::Communicator& comm) {
   if (eval_options.bf16() && !model->parameters().front().is_cuda())
     throw config_error("", "eval.bf16", "bf16 autocast needs a CUDA device (the model is on the CPU)");
   // eval.bf16: the geometry transformer in bf16, the rest float32, for this evaluation only (the
@@ -60,11 +61,9 @@ evaluation::EvalResult evaluate_model(model::FlexMap& model, const data::DataOpt
   po.sample_stride = eo.sample_stride;
   po.num_samples = eo.num_samples;
   po.classes = eval_options.classes();
-  if (comm) {
-    po.shard_rank = comm->rank();
-    po.shard_count = comm->world_size();
-  }
-  const bool main_process = !comm || comm->rank() == 0;
+  po.shard_rank = comm.rank();
+  po.shard_count = comm.world_size();
+  const bool main_process = comm.rank() == 0;
   const auto indices = predicted_indices(dataset.size(), po);
   const std::string which = po.sample_stride > 1 ? " (one in " + std::to_string(po.sample_stride) + " of " +
                                                        std::to_string(dataset.size()) + ")"
@@ -83,11 +82,9 @@ evaluation::EvalResult evaluate_model(model::FlexMap& model, const data::DataOpt
     spdlog::info("evaluating {} ({} cameras) on {} validation samples{}", name, it->second.size(), indices.size(),
                  which);
     auto set = predict_dataset(model, dataset, config.second, po);
-    if (comm) {
-      gather_frames(set.predictions, *comm, name + " predictions");
-      gather_frames(set.ground_truth, *comm, name + " ground truth");
-      if (!main_process) continue;
-    }
+    gather_frames(set.predictions, comm, name + " predictions");
+    gather_frames(set.ground_truth, comm, name + " ground truth");
+    if (!main_process) continue;
     const std::string sub = (std::filesystem::path(dir) / name).string();
     evaluation::write_result_file(sub + "/predictions.json", set.predictions, evaluation::FileKind::kPredictions);
     evaluation::write_result_file(sub + "/ground_truth.json", set.ground_truth, evaluation::FileKind::kGroundTruth);
@@ -104,7 +101,7 @@ evaluation::EvalResult evaluate_model(model::FlexMap& model, const data::DataOpt
     }
   }
   if (!main_process) {
-    comm->barrier("the barrier after the evaluation in " + dir);
+    comm.barrier("the barrier after the evaluation in " + dir);
     return merged;
   }
   auto settings = eo.settings;
@@ -116,7 +113,7 @@ evaluation::EvalResult evaluate_model(model::FlexMap& model, const data::DataOpt
   std::fflush(stdout);
   evaluation::write_reports(dir, merged, settings);
   spdlog::info("metrics written to {}/metrics.json and metrics.md", dir);
-  if (comm) comm->barrier("the barrier after the evaluation in " + dir);
+  comm.barrier("the barrier after the evaluation in " + dir);
   return merged;
 }
 

@@ -33,9 +33,10 @@ struct ModelEvalOptions {
 // configs, num_frames, sample_stride and num_samples from the `eval` options.
 ModelEvalOptions model_eval_options(const evaluation::EvalOptions& eval, std::vector<std::string> configs);
 
-// The validation split of `data` (data::make_dataset), scored with `eval`.
+// The validation split of `data` (data::make_dataset), scored with `eval`. Each rank of `comm`
+// predicts its shard of the samples; rank 0 gathers them, scores and writes the reports into `dir`.
 evaluation::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& data_options,
                                       const evaluation::EvalOptions& eval_options, const ModelEvalOptions& eo,
-                                      const std::string& dir, dist::Communicator* comm = nullptr);
+                                      const std::string& dir, dist::Communicator& comm);
 
 }  // namespace flexmap::inference

@@ -13,6 +13,7 @@ flexmap_area(training TORCH
     batch_loader.cpp
     checkpoint.cpp
     training_loss.cpp
+    step_agreement.cpp
     trainer.cpp
     loss_curve.cpp
     train_hooks.cpp

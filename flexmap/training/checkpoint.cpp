@@ -61,9 +61,9 @@ std::string save_checkpoint(const std::string& checkpoints_dir, const torch::nn:
     io::save_state_dict((tmp / "rng.pt").string(), {{"cpu", at::detail::getDefaultCPUGenerator().get_state()}});
     nlohmann::json j;
     j["step"] = state.step;
-    j["base_lr"] = state.base_lr;
     j["sampler_position"] = state.step;
     j["config"] = state.config_yaml;
+    j["hooks"] = state.hooks;
     write_file_atomic((tmp / "state.json").string(), j.dump(2) + "\n");
   } catch (...) {  // a full disk: no partial folder is left; `latest` still names the previous checkpoint
     fs::remove_all(tmp, ec);
@@ -95,8 +95,11 @@ TrainerState resume_checkpoint(const std::string& folder, torch::nn::Module& mod
   try {
     const auto j = nlohmann::json::parse(read_text((dir / "state.json").string()));
     state.step = j.at("step").get<int64_t>();
-    state.base_lr = j.at("base_lr").get<double>();
     state.config_yaml = j.value("config", "");
+    if (j.contains("hooks")) state.hooks = j.at("hooks").get<HookStates>();
+    // Checkpoints written before the schedule was a hook keep its base lr at the top level.
+    if (j.contains("base_lr") && !state.hooks.count("lr_schedule"))
+      state.hooks["lr_schedule"]["base_lr"] = j.at("base_lr").get<double>();
   } catch (const nlohmann::json::exception& e) {
     throw input_error((dir / "state.json").string(), std::string("malformed checkpoint state: ") + e.what());
   }

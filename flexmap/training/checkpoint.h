@@ -2,13 +2,14 @@
 // Training checkpoints. One checkpoint is a folder <work_dir>/checkpoints/iter_<step>/ holding
 //   model.pt      the model's parameters and buffers (torch.save zip, official-style keys)
 //   optimizer.pt  the optimiser state (libtorch archive)
-//   state.json    step, base lr, the sampler position (= step: plans are a function of (seed, step)),
-//                 the resolved config
+//   state.json    step, the sampler position (= step: plans are a function of (seed, step)), the
+//                 resolved config, the hooks' state ({"hooks": {key: {name: value}}}, trainer.h)
 //   rng.pt        the torch CPU generator state
 // It is written into "iter_<step>.tmp" and renamed into place, then <work_dir>/checkpoints/latest
 // (a one-line file naming it) is replaced atomically: a crash never leaves a half checkpoint
 // behind the `latest` pointer.
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -18,10 +19,14 @@
 
 namespace flexmap::training {
 
+// What a trainer hook carries over a resume (trainer.h TrainerHook::state): named numbers.
+using HookState = std::map<std::string, double>;
+using HookStates = std::map<std::string, HookState>;  // by the hook's state key
+
 struct TrainerState {
   int64_t step = 0;         // steps completed
-  double base_lr = 0;       // after batch scaling
   std::string config_yaml;  // resolved config of the run that wrote it
+  HookStates hooks;         // e.g. {"lr_schedule": {"base_lr": 2e-4}}
 };
 
 // The folder of step `step`'s checkpoint: <checkpoints_dir>/iter_<step>.

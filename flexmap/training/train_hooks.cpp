@@ -7,7 +7,23 @@
 #include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 
+#include "flexmap/core/error.h"
+#include "flexmap/training/lr_schedule.h"
+
 namespace flexmap::training {
+
+void LrScheduleHook::before_step(Trainer& trainer, int64_t step) {
+  const auto& o = trainer.options().train;
+  set_learning_rate(trainer.optimizer(), learning_rate(o.optimizer(), step - 1, o.max_iters(), base_lr_));
+}
+
+void LrScheduleHook::load_state(const HookState& state) {
+  const auto it = state.find("base_lr");
+  if (it == state.end() || !(it->second > 0)) {
+    throw runtime_error("lr schedule", "no positive base_lr");
+  }
+  base_lr_ = it->second;
+}
 
 void LoggingHook::before_train(Trainer& trainer, int64_t last_step) {
   last_step_ = last_step;

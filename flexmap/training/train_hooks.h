@@ -10,6 +10,22 @@
 
 namespace flexmap::training {
 
+// The learning-rate schedule (lr_schedule.h): before each step, the optimiser's learning rate is
+// the schedule's at that step, from `base_lr` (after batch scaling). State: {"base_lr"}, so that a
+// resumed run keeps the schedule it started with.
+class LrScheduleHook : public TrainerHook {
+ public:
+  explicit LrScheduleHook(double base_lr) : base_lr_(base_lr) {}
+  void before_step(Trainer& trainer, int64_t step) override;
+  std::string state_key() const override { return "lr_schedule"; }
+  HookState state() const override { return {{"base_lr", base_lr_}}; }
+  void load_state(const HookState& state) override;
+  double base_lr() const { return base_lr_; }
+
+ private:
+  double base_lr_;
+};
+
 // The progress bar (rate and ETA on a terminal), one console line every train.log_interval steps
 // (mean loss of the window, the headline terms of the last step, lr, gradient norm, data and step
 // time, peak memory, the step's configuration) and every step as one JSON object appended to

@@ -1,9 +1,7 @@
 #include "flexmap/training/trainer.h"
-#include "flexmap/core/memory_usage.h"
 
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <filesystem>
 #include <limits>
 
@@ -11,11 +9,13 @@
 #include <torch/cuda.h>
 
 #include "flexmap/core/error.h"
+#include "flexmap/core/memory_usage.h"
 #include "flexmap/core/stop_signal.h"
 #include "flexmap/data/registry/dataset_factory.h"
 #include "flexmap/training/checkpoint.h"
 #include "flexmap/training/lr_schedule.h"
 #include "flexmap/training/optimizer.h"
+#include "flexmap/training/step_agreement.h"
 #include "flexmap/training/train_hooks.h"
 #include "flexmap/training/training_loss.h"
 
@@ -26,8 +26,6 @@ using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-double peak_rss_gib() { return peak_resident_mib() / 1024.0; }
-
 }  // namespace
 
 Trainer::Trainer(const TrainerOptions& options, std::string work_dir, std::string config_yaml,
@@ -36,7 +34,7 @@ Trainer::Trainer(const TrainerOptions& options, std::string work_dir, std::strin
       work_dir_(std::move(work_dir)),
       config_yaml_(std::move(config_yaml)),
       device_(options.device),
-      comm_(std::move(comm)) {
+      comm_(comm ? std::move(comm) : dist::Communicator::local()) {
   model::vggt::check_pretrained_weights(options_.model.geometry());  // before building anything
   if (options_.train.bf16() && !device_.is_cuda()) {
     throw config_error("", "train.bf16", "bf16 autocast needs a CUDA device (run.device is '" + options.device + "')");
@@ -48,24 +46,40 @@ Trainer::Trainer(const TrainerOptions& options, std::string work_dir, std::strin
   model_->set_bf16(options_.train.bf16(), options_.train.bf16_trainable());
   trainable_ = model_->trainable_parameters();
   optimizer_ = make_optimizer(*model_, options_.train.optimizer());
-  base_lr_ = scaled_lr(options_.train.optimizer(), options_.train.frames_per_batch());
+  const double base_lr = scaled_lr(options_.train.optimizer(), options_.train.frames_per_batch());
   dataset_ = data::make_dataset(options_.data, data::Split::kTrain);
   int64_t n_train = 0;
   for (const auto& p : trainable_) n_train += p.numel();
   spdlog::info("model: {} trainable parameters ({} tensors), {} frozen tensors", n_train, trainable_.size(),
                model_->frozen_parameters().size());
-  spdlog::info("lr {:.3g} = {:.3g} x {} frames per step / reference batch {}", base_lr_,
-               options_.train.optimizer().lr(), options_.train.frames_per_batch(),
-               options_.train.optimizer().reference_batch());
-  if (comm_) {
-    const auto& d = comm_->options();
-    buckets_ = std::make_unique<dist::GradientBuckets>(trainable_, d.bucket_mb(), d.overlap());
+  spdlog::info("lr {:.3g} = {:.3g} x {} frames per step / reference batch {}", base_lr, options_.train.optimizer().lr(),
+               options_.train.frames_per_batch(), options_.train.optimizer().reference_batch());
+  const auto& d = comm_->options();
+  buckets_ = std::make_unique<dist::GradientBuckets>(trainable_, d.bucket_mb(), d.overlap(), comm_->world_size());
+  if (comm_->world_size() > 1) {
     spdlog::info("distributed: {} ranks, gradients all-reduced in {} buckets ({:.1f} MB per step, {}{})",
                  comm_->world_size(), buckets_->num_buckets(), static_cast<double>(buckets_->bytes()) / 1e6,
                  comm_->backend(), d.overlap() ? ", overlapped with backward" : "");
   }
-  if (is_main_process()) register_hook(std::make_shared<LoggingHook>());
-  register_hook(std::make_shared<CheckpointHook>());
+  hooks_.push_back(std::make_shared<LrScheduleHook>(base_lr));
+  if (is_main_process()) hooks_.push_back(std::make_shared<LoggingHook>());
+  hooks_.push_back(std::make_shared<CheckpointHook>());  // stays last (register_hook)
+}
+
+void Trainer::register_hook(std::shared_ptr<TrainerHook> hook) {
+  restore_state(*hook);
+  hooks_.insert(hooks_.end() - 1, std::move(hook));  // before the checkpoint hook
+}
+
+void Trainer::restore_state(TrainerHook& hook) const {
+  const auto it = restored_hooks_.find(hook.state_key());
+  if (hook.state_key().empty() || it == restored_hooks_.end()) return;
+  try {
+    hook.load_state(it->second);
+  } catch (const Error& e) {
+    throw input_error((std::filesystem::path(last_checkpoint_) / "state.json").string(),
+                      "hooks." + hook.state_key() + ": " + e.what());
+  }
 }
 
 Trainer::~Trainer() = default;
@@ -77,78 +91,32 @@ bool Trainer::resume() {
   if (!folder) return false;
   const auto state = resume_checkpoint(*folder, *model_, *optimizer_);
   step_ = state.step;
-  base_lr_ = state.base_lr;
   checkpoint_step_ = step_;
   last_checkpoint_ = *folder;
+  restored_hooks_ = state.hooks;
+  for (auto& hook : hooks_) restore_state(*hook);
   spdlog::info("resumed from {} at step {}", *folder, step_);
   return true;
 }
 
 void Trainer::load_from(const std::string& path) { load_weights(path, *model_); }
 
-namespace {
-
-// GT elements of a batch's views.
-int64_t batch_num_gt(const TrainBatch& batch) {
-  int64_t n = 0;
-  for (const auto& t : batch.targets) n += t.num_gt();
-  return n;
-}
-
-}  // namespace
-
-void Trainer::agree_on_step(StepRecord& r, double share, bool finite) {
-  const int local_stop = stop_requested();
-  // [share-weighted loss, ranks with a non-finite loss, GT count, ranks asked to stop]
-  // host: read here; the communicator stages it on its device
-  std::vector<torch::Tensor> head = {torch::tensor(
-      {finite ? share * r.loss : 0.0, finite ? 0.0 : 1.0, static_cast<double>(r.num_gt), local_stop ? 1.0 : 0.0},
-      torch::kFloat64)};
-  comm_->all_reduce_sum(head, "the all-reduce of step " + std::to_string(r.step) + "'s loss");
-  const auto h = head[0].accessor<double, 1>();
-  r.num_gt = static_cast<int64_t>(std::llround(h[2]));
-  agreed_stop_ = h[3] > 0 ? (local_stop ? local_stop : SIGTERM) : 0;
-  if (h[1] > 0) {
-    r.loss = std::numeric_limits<double>::quiet_NaN();
-    return;
-  }
-  r.loss = h[0];
-  // The terms (the same names on every rank: one config), share-weighted like the loss.
-  std::vector<double> values;
-  for (const auto& kv : r.terms) values.push_back(share * kv.second);
-  // host: as above
-  std::vector<torch::Tensor> terms = {torch::tensor(values, torch::kFloat64)};
-  comm_->all_reduce_sum(terms, "the all-reduce of step " + std::to_string(r.step) + "'s loss terms");
-  const auto t = terms[0].accessor<double, 1>();
-  int64_t i = 0;
-  for (auto& kv : r.terms) kv.second = t[i++];
-}
-
 StepRecord Trainer::run_step(const TrainBatch& batch) {
   const auto& to = options_.train;
   const auto start = Clock::now();
   StepRecord r;
   r.step = step_ + 1;
-  const int64_t sequences = batch.images.size(0), step_sequences = comm_ ? batch.step_sequences : sequences;
-  r.frames = step_sequences * batch.images.size(1);
+  const int64_t sequences = batch.images.size(0);
+  r.frames = batch.step_sequences * batch.images.size(1);
   r.camera_config = batch.plan.camera_config;
   r.num_frames = batch.plan.num_frames;
-  r.lr = learning_rate(to.optimizer(), step_, to.max_iters(), base_lr_);
-  set_learning_rate(*optimizer_, r.lr);
-  // Multi-process: this rank's share of the step's views weights its loss, so that the gradients
-  // summed over the ranks are those of the whole step.
-  const double share = comm_ ? static_cast<double>(sequences) / static_cast<double>(step_sequences) : 1.0;
-  StepCounts counts;
+  r.lr = optimizer_->param_groups().front().options().get_lr();
+  // This rank's share of the step's views weights its loss, so that the gradients summed over the
+  // ranks are those of the whole step (1 in one process).
+  const double share = static_cast<double>(sequences) / static_cast<double>(batch.step_sequences);
+  // `batch` normalisation divides by the whole step's GT count.
   const bool batch_norm = to.loss().normalization() == "batch";
-  if (comm_ && batch_norm) {
-    // `batch` normalisation divides by the whole step's GT count.
-    // host: read here; the communicator stages it on its device
-    std::vector<torch::Tensor> c = {torch::tensor(
-        {static_cast<double>(batch.targets.size()), static_cast<double>(batch_num_gt(batch))}, torch::kFloat64)};
-    comm_->all_reduce_sum(c, "the all-reduce of step " + std::to_string(r.step) + "'s GT count");
-    counts.views = static_cast<int64_t>(std::llround(c[0][0].item<double>()));
-    counts.num_gt = static_cast<int64_t>(std::llround(c[0][1].item<double>()));
-  }
+  const StepCounts counts = batch_norm ? agree_on_counts(*comm_, batch, r.step) : StepCounts{};
 
   model_->train();
   // The forward autocasts as train.bf16 says (set_bf16 above); its outputs and the loss are float32.
@@ -162,24 +130,22 @@ StepRecord Trainer::run_step(const TrainBatch& batch) {
   torch::Tensor total;
   if (finite_out) {
     const auto clock = Clock::now();
-    const auto step_loss = training_loss(out, batch, options_, comm_ && batch_norm ? &counts : nullptr);
+    const auto step_loss = training_loss(out, batch, options_, batch_norm ? &counts : nullptr);
     total = step_loss.total;
     r.loss = total.item<double>();
     r.terms = step_loss.terms;
     r.num_gt = step_loss.num_gt;
     r.phases.loss = since(clock);
   }
-  if (comm_) agree_on_step(r, share, finite_out && std::isfinite(r.loss));
+  agreed_stop_ = agree_on_step(*comm_, r, share, finite_out && std::isfinite(r.loss));
   if (std::isfinite(r.loss)) {
     auto clock = Clock::now();
-    if (comm_) buckets_->arm(*comm_);  // dist.overlap: buckets start during backward
-    (comm_ ? total * share : total).backward();
+    buckets_->arm(*comm_);  // dist.overlap: buckets start during backward
+    (total * share).backward();
     r.phases.backward = since(clock);
-    if (comm_) {
-      clock = Clock::now();
-      buckets_->all_reduce(*comm_);
-      r.phases.all_reduce = since(clock);
-    }
+    clock = Clock::now();
+    buckets_->all_reduce(*comm_);
+    r.phases.all_reduce = since(clock);
     clock = Clock::now();
     r.grad_norm = clip_gradients(trainable_, to.optimizer().grad_clip());  // of the summed gradients
     r.phases.optimizer = since(clock);
@@ -208,7 +174,7 @@ StepRecord Trainer::run_step(const TrainBatch& batch) {
   }
   if (device_.is_cuda()) torch::cuda::synchronize(device_.index());  // the step's kernels, not their launch
   r.step_s = since(start);
-  r.peak_rss_gib = peak_rss_gib();
+  r.peak_rss_gib = peak_resident_mib() / 1024.0;
   return r;
 }
 
@@ -217,15 +183,17 @@ std::string Trainer::checkpoint() {
   if (is_main_process()) {
     TrainerState state;
     state.step = step_;
-    state.base_lr = base_lr_;
     state.config_yaml = config_yaml_;
+    for (const auto& hook : hooks_) {
+      if (!hook->state_key().empty()) state.hooks[hook->state_key()] = hook->state();
+    }
     last_checkpoint_ = save_checkpoint(checkpoints_dir(), *model_, *optimizer_, state);
     spdlog::info("checkpoint {}", last_checkpoint_);
   } else {
     last_checkpoint_ = checkpoint_folder(checkpoints_dir(), step_);
   }
   // The other ranks go on once it is complete (a failed write ends rank 0, and so this barrier).
-  if (comm_) comm_->barrier("the barrier after the checkpoint of step " + std::to_string(step_));
+  comm_->barrier("the barrier after the checkpoint of step " + std::to_string(step_));
   checkpoint_step_ = step_;
   return last_checkpoint_;
 }
@@ -260,7 +228,7 @@ std::string Trainer::run(int64_t until_step) {
   so.min_frames_per_sequence = to.min_frames();
   so.frames_per_batch = to.frames_per_batch();
   so.seed = static_cast<uint64_t>(options_.seed);
-  so.num_ranks = comm_ ? comm_->world_size() : 1;
+  so.num_ranks = comm_->world_size();
   data::DynamicBatchSampler sampler(options_.data.camera_configs(), so, dataset_->scenes());
   std::string draws;
   for (const auto& [s, p] : sampler.frames_per_sequence_distribution()) draws += fmt::format(" {}:{:.1f}%", s, 100 * p);
@@ -268,15 +236,14 @@ std::string Trainer::run(int64_t until_step) {
                draws);
   auto lo = loader_options(options_, *model_);
   lo.num_workers = to.num_workers();
-  if (comm_) {
-    lo.rank = comm_->rank();
-    lo.world_size = comm_->world_size();
-    synchronise_ranks();
-  }
+  lo.rank = comm_->rank();
+  lo.world_size = comm_->world_size();
+  synchronise_ranks();
   BatchLoader loader(dataset_, sampler, lo, step_);
 
   for (auto& hook : hooks_) hook->before_train(*this, last);
   while (step_ < last) {
+    for (auto& hook : hooks_) hook->before_step(*this, step_ + 1);
     const auto t0 = Clock::now();
     const auto batch = loader.next();
     const double data_s = since(t0);
@@ -284,7 +251,7 @@ std::string Trainer::run(int64_t until_step) {
     r.data_s = data_s;
     history_.push_back(r);
     for (auto& hook : hooks_) hook->after_step(*this, r);
-    if (const int signal = comm_ ? agreed_stop_ : stop_requested()) {
+    if (const int signal = agreed_stop_) {
       stopped_by_ = signal;
       checkpoint();
       spdlog::warn("{} at step {}: checkpoint {} written; --resume continues from it", stop_signal_name(signal), step_,

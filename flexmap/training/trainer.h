@@ -3,17 +3,21 @@
 // forward, Hungarian-matched losses, AdamW with warm-up + cosine and gradient clipping. Steps with
 // a non-finite loss or gradient are skipped; train.max_non_finite of them in a row abort.
 //
-// Multi-process training (docs/distributed.md): with a communicator, every rank runs this loop in
-// lock step on its share of each step's sequences; each rank's loss is weighted by its share of
-// the step's views and the gradients are summed over the ranks (dist::GradientBuckets), so every
-// rank applies the update of the whole step. Losses, GT counts, the non-finite check and stop
-// requests are agreed through one small all-reduce per step; rank 0 alone writes the log and the
-// checkpoints (a barrier follows each checkpoint).
+// Every run has a communicator (distributed/communicator.h): the process group of a multi-process
+// run, or the local one of a single process, whose collectives do nothing; so the loop below is
+// one path. Multi-process (docs/distributed.md): every rank runs this loop in lock step on its
+// share of each step's sequences; each rank's loss is weighted by its share of the step's views
+// and the gradients are summed over the ranks (dist::GradientBuckets), so every rank applies the
+// update of the whole step. Losses, GT counts, the non-finite check and stop requests are agreed
+// in each step (step_agreement.h); rank 0 alone writes the log and the checkpoints (a barrier
+// follows each checkpoint).
 //
 // What happens around the steps is done by hooks (train_hooks.h), called in registration order:
-// the trainer registers the logging hook (console every train.log_interval steps, every step to
-// <work_dir>/train_log.jsonl) and the checkpoint hook (every train.checkpoint_interval steps and at
-// the end, checkpoint.h); the app adds the evaluation hook.
+// the trainer registers the learning-rate schedule (before each step), the logging hook (console
+// every train.log_interval steps, every step to <work_dir>/train_log.jsonl) and the checkpoint
+// hook (every train.checkpoint_interval steps and at the end, checkpoint.h), which stays last; the
+// app adds the evaluation hook. So a checkpoint of step k holds every hook's state (HookState)
+// after step k, and resume() hands it back.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -25,6 +29,7 @@
 #include "flexmap/distributed/gradient_buckets.h"
 #include "flexmap/model/flexmap.h"
 #include "flexmap/training/batch_loader.h"
+#include "flexmap/training/checkpoint.h"
 #include "flexmap/training/train_options.h"
 #include "flexmap/training/training_loss.h"
 
@@ -53,20 +58,27 @@ struct StepRecord {
 
 class Trainer;
 
-// Called by Trainer::run. The default implementations do nothing.
+// Called by Trainer::run. The default implementations do nothing and have no state.
 class TrainerHook {
  public:
   virtual ~TrainerHook() = default;
   virtual void before_train(Trainer& /*trainer*/, int64_t /*last_step*/) {}
+  // Before step `step` (1-based: the step about to run) takes its batch.
+  virtual void before_step(Trainer& /*trainer*/, int64_t /*step*/) {}
   virtual void after_step(Trainer& /*trainer*/, const StepRecord& /*record*/) {}
   virtual void after_train(Trainer& /*trainer*/) {}
+  // A hook with state names it ("" : none, the default); state() is saved with each checkpoint
+  // and load_state() gets it back from the checkpoint a run resumes from.
+  virtual std::string state_key() const { return ""; }
+  virtual HookState state() const { return {}; }
+  virtual void load_state(const HookState& /*state*/) {}
 };
 
 class Trainer {
  public:
   // Builds the model, optimiser and dataset from the resolved options and registers the logging
   // (rank 0) and checkpoint hooks. work_dir holds the log, train_log.jsonl and checkpoints/.
-  // `comm`: the process group of a multi-process run (nullptr: one process).
+  // `comm`: the process group of a multi-process run (nullptr: one process, a local communicator).
   Trainer(const TrainerOptions& options, std::string work_dir, std::string config_yaml,
           std::shared_ptr<dist::Communicator> comm = nullptr);
   ~Trainer();
@@ -82,11 +94,14 @@ class Trainer {
   // (evaluation) is skipped.
   std::string run(int64_t until_step = 0);
   int stopped_by() const { return stopped_by_; }
-  // One optimisation step on `batch` (forward, loss, backward, clipping, AdamW) at the current
-  // step's learning rate; advances step(). bench_train times it.
+  // One optimisation step on `batch` (forward, loss, backward, clipping, AdamW) at the learning
+  // rate the optimiser holds (the schedule hook sets it before each step of run()); advances
+  // step(). bench_train times it.
   StepRecord run_step(const TrainBatch& batch);
 
-  void register_hook(std::shared_ptr<TrainerHook> hook) { hooks_.push_back(std::move(hook)); }
+  // Adds `hook` after the others but before the checkpoint hook. A hook registered after resume()
+  // gets its restored state here.
+  void register_hook(std::shared_ptr<TrainerHook> hook);
   // Writes a checkpoint of the current step (once per step: a second call returns the same folder).
   // Multi-process: rank 0 writes it, every rank returns its folder after a barrier.
   std::string checkpoint();
@@ -98,18 +113,19 @@ class Trainer {
   const TrainerOptions& options() const { return options_; }
   const std::string& work_dir() const { return work_dir_; }
   model::FlexMap& model() { return model_; }
+  torch::optim::Optimizer& optimizer() { return *optimizer_; }
   const data::Dataset& dataset() const { return *dataset_; }
   std::string checkpoints_dir() const;
-  // The process group (nullptr in one process) and whether this process writes the run's files.
-  const std::shared_ptr<dist::Communicator>& communicator() const { return comm_; }
-  bool is_main_process() const { return !comm_ || comm_->rank() == 0; }
+  // The process group (the local one in one process) and whether this process writes the run's
+  // files (rank 0).
+  dist::Communicator& communicator() const { return *comm_; }
+  bool is_main_process() const { return comm_->rank() == 0; }
 
  private:
-  // Multi-process: every rank at the same step, rank 0's trainable parameters on all.
+  // Every rank at the same step, rank 0's trainable parameters on all.
   void synchronise_ranks();
-  // Multi-process: the step's loss, terms and GT count summed over ranks (each rank's weighted by
-  // `share`), whether any rank's loss is non-finite or any was asked to stop.
-  void agree_on_step(StepRecord& r, double share, bool finite);
+  // The hook's state from the checkpoint resumed from, if it has one there.
+  void restore_state(TrainerHook& hook) const;
 
   TrainerOptions options_;
   std::string work_dir_, config_yaml_;
@@ -119,7 +135,7 @@ class Trainer {
   std::vector<torch::Tensor> trainable_;
   std::shared_ptr<const data::Dataset> dataset_;
   std::vector<std::shared_ptr<TrainerHook>> hooks_;
-  double base_lr_ = 0;
+  HookStates restored_hooks_;  // by state key, from the checkpoint resumed from
   int64_t step_ = 0;
   int64_t checkpoint_step_ = -1;
   int stopped_by_ = 0;
@@ -128,7 +144,7 @@ class Trainer {
   std::vector<StepRecord> history_;
   std::shared_ptr<dist::Communicator> comm_;
   std::unique_ptr<dist::GradientBuckets> buckets_;
-  int agreed_stop_ = 0;  // multi-process: the stop request agreed in the last step's all-reduce
+  int agreed_stop_ = 0;  // the stop request agreed in the last step (step_agreement.h)
 };
 
 }  // namespace flexmap::training

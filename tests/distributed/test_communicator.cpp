@@ -3,6 +3,7 @@
 #include <string>
 
 #include "flexmap/core/error.h"
+#include "flexmap/distributed/gradient_buckets.h"
 #include "support/catch.h"
 #include "support/dist_test_support.h"
 
@@ -116,4 +117,31 @@ TEST_CASE("backend choices", "[distributed][communicator]") {
   dist::DistEnv one;
   CHECK_THROWS_WITH(dist::Communicator::connect(one, o, torch::Device(torch::kCPU)),
                     Catch::Contains("needs a world size above 1"));
+}
+
+TEST_CASE("the local communicator: one rank whose collectives leave every tensor as it is",
+          "[distributed][communicator]") {
+  const auto comm = dist::Communicator::local();
+  CHECK(comm->rank() == 0);
+  CHECK(comm->world_size() == 1);
+  CHECK(comm->backend() == "local");
+  std::vector<torch::Tensor> t = {torch::arange(6, torch::kFloat64).reshape({2, 3}).t()};
+  const auto before = t[0].clone();
+  comm->all_reduce_sum(t, "the test's all-reduce");
+  CHECK(torch::equal(t[0], before));
+  comm->broadcast(t, 0, "the test's broadcast");
+  CHECK(torch::equal(t[0], before));
+  comm->barrier("the test's barrier");
+  auto pending = comm->start_all_reduce_sum(torch::ones({3}), "the test's asynchronous all-reduce");
+  pending.wait();
+  CHECK(comm->gather_bytes("abc", 0, "the test's gather") == std::vector<std::string>{"abc"});
+  // Gradient buckets over one rank: the gradients stay as backward left them, none is created.
+  std::vector<torch::Tensor> params = {torch::zeros({4}).requires_grad_(true), torch::zeros({2}).requires_grad_(true)};
+  params[0].mutable_grad() = torch::arange(4, torch::kFloat32);
+  dist::GradientBuckets buckets(params, 0.1, /*overlap=*/true, comm->world_size());
+  CHECK(buckets.num_buckets() == 0);
+  buckets.arm(*comm);
+  buckets.all_reduce(*comm);
+  CHECK(torch::equal(params[0].grad(), torch::arange(4, torch::kFloat32)));
+  CHECK(!params[1].grad().defined());
 }

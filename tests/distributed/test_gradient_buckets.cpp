@@ -20,7 +20,7 @@ TEST_CASE("gradient buckets sum every gradient over the ranks", "[distributed][b
   flexmap::testing::run_ranks(2, [](int rank, dist::Communicator& comm) {
     auto params = make_parameters();
     // 0.1 MB buckets: the 3000 + 10 floats share one, the 70000 take another, float64 its own.
-    dist::GradientBuckets buckets(params, 0.1);
+    dist::GradientBuckets buckets(params, 0.1, /*overlap=*/false, comm.world_size());
     CHECK(buckets.num_buckets() == 3);
     CHECK(buckets.bytes() == (3000 + 10 + 70000) * 4 + 4 * 8 + 3 * 4);
     const double r = rank + 1;
@@ -78,8 +78,8 @@ TEST_CASE("overlapped buckets start during backward and sum exactly as after it"
     Net net;
     // 64 x 64 floats = 16 KiB per weight: 0.01 MB buckets hold one layer each, in reverse (the
     // side head shares the last layer's).
-    dist::GradientBuckets after(net.parameters, 0.01);
-    dist::GradientBuckets overlapped(net.parameters, 0.01, /*overlap=*/true);
+    dist::GradientBuckets after(net.parameters, 0.01, /*overlap=*/false, comm.world_size());
+    dist::GradientBuckets overlapped(net.parameters, 0.01, /*overlap=*/true, comm.world_size());
     CHECK(after.num_buckets() == 6);
     CHECK(overlapped.num_buckets() == 6);
 

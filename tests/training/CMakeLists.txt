@@ -9,6 +9,7 @@ flexmap_test(training TORCH
   test_class_ce_loss.cpp
   test_batch_loader.cpp
   test_trainer.cpp
+  test_step_agreement.cpp
   test_dataset_interface.cpp
   test_loss_curve.cpp
   test_training_loss.cpp

@@ -6,6 +6,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/training/checkpoint.h"
+#include "flexmap/training/lr_schedule.h"
 #include "flexmap/training/train_hooks.h"
 #include "flexmap/training/trainer.h"
 #include "support/catch.h"
@@ -85,6 +86,9 @@ TEST_CASE("hooks run in order around the steps, the eval hook at eval_interval a
   struct Counter : TrainerHook {
     std::vector<std::string> calls;
     void before_train(Trainer&, int64_t last) override { calls.push_back("before " + std::to_string(last)); }
+    void before_step(Trainer& tr, int64_t step) override {
+      calls.push_back("pre " + std::to_string(step) + "/" + std::to_string(tr.step()));
+    }
     void after_step(Trainer& tr, const StepRecord& r) override {
       calls.push_back("step " + std::to_string(r.step) + "/" + std::to_string(tr.step()));
     }
@@ -96,13 +100,67 @@ TEST_CASE("hooks run in order around the steps, the eval hook at eval_interval a
   t.register_hook(
       std::make_shared<EvalHook>([&](int64_t step, const std::string& folder) { evals.emplace_back(step, folder); }));
   const auto folder = t.run();
-  CHECK(counter->calls ==
-        std::vector<std::string>{"before 4", "step 1/1", "step 2/2", "step 3/3", "step 4/4", "after"});
+  CHECK(counter->calls == std::vector<std::string>{"before 4", "pre 1/0", "step 1/1", "pre 2/1", "step 2/2", "pre 3/2",
+                                                   "step 3/3", "pre 4/3", "step 4/4", "after"});
   REQUIRE(evals.size() == 2);
   CHECK(evals[0] == std::make_pair(int64_t{3}, dir + "/checkpoints/iter_3"));  // written for the evaluation
   CHECK(evals[1] == std::make_pair(int64_t{4}, dir + "/checkpoints/iter_4"));  // the final checkpoint
   CHECK(folder == dir + "/checkpoints/iter_4");
   CHECK(t.checkpoint() == folder);  // once per step
+}
+
+TEST_CASE("a hook's state is saved with each checkpoint and handed back on resume", "[training][trainer]") {
+  auto options = testing::small_experiment(3);
+  options.train().checkpoint_interval(1);
+  const std::string dir = testing::temp_dir("trainer_hook_state");
+  // Counts the steps it has seen, over resumes.
+  struct Steps : TrainerHook {
+    double seen = 0;
+    void after_step(Trainer&, const StepRecord&) override { ++seen; }
+    std::string state_key() const override { return "steps_seen"; }
+    HookState state() const override { return {{"seen", seen}}; }
+    void load_state(const HookState& s) override { seen = s.at("seen"); }
+  };
+  {
+    Trainer t(trainer_options(options), dir, "");
+    t.register_hook(std::make_shared<Steps>());
+    t.run(2);
+  }
+  // The checkpoint hook runs last: the checkpoint of step 2 holds the state after step 2.
+  const auto j = nlohmann::json::parse(std::ifstream(dir + "/checkpoints/iter_2/state.json"));
+  CHECK(j.at("hooks").at("steps_seen").at("seen").get<double>() == 2);
+  const double base_lr = j.at("hooks").at("lr_schedule").at("base_lr").get<double>();
+  CHECK(base_lr == Approx(options.train().optimizer().lr()).epsilon(1e-12));
+  {
+    Trainer resumed(trainer_options(options), dir, "");
+    REQUIRE(resumed.resume());
+    auto steps = std::make_shared<Steps>();
+    resumed.register_hook(steps);  // after resume(): restored on registration
+    CHECK(steps->seen == 2);
+    resumed.run();
+    CHECK(steps->seen == 3);
+  }
+  // A checkpoint from before the schedule was a hook (base_lr at the top level) resumes with it.
+  auto old = nlohmann::json::parse(std::ifstream(dir + "/checkpoints/iter_2/state.json"));
+  old.erase("hooks");
+  old["base_lr"] = 4 * base_lr;
+  std::ofstream(dir + "/checkpoints/iter_2/state.json") << old.dump();
+  std::ofstream(dir + "/checkpoints/latest") << "iter_2\n";
+  {
+    Trainer from_old(trainer_options(options), dir, "");
+    REQUIRE(from_old.resume());
+    from_old.run();
+    REQUIRE(from_old.history().size() == 1);
+    const auto& o = options.train().optimizer();
+    CHECK(from_old.history()[0].lr == Approx(learning_rate(o, 2, 3, 4 * base_lr)).epsilon(1e-12));
+  }
+  // A state the hook rejects names the file.
+  old["hooks"] = {{"lr_schedule", {{"base_lr", -1.0}}}};
+  std::ofstream(dir + "/checkpoints/iter_2/state.json") << old.dump();
+  std::ofstream(dir + "/checkpoints/latest") << "iter_2\n";
+  Trainer bad(trainer_options(options), dir, "");
+  CHECK_THROWS_WITH(bad.resume(), Catch::Contains("iter_2/state.json") && Catch::Contains("hooks.lr_schedule") &&
+                                      Catch::Contains("base_lr"));
 }
 
 TEST_CASE("non-finite losses skip the step and abort after max_non_finite in a row", "[training][trainer]") {
