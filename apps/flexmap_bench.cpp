@@ -20,6 +20,7 @@
 #include "flexmap/core/text.h"
 #include "flexmap/deploy/inference_model.h"
 #include "flexmap/experiment/app.h"
+#include "flexmap/experiment/benchmark_presets.h"
 #include "flexmap/experiment/env_info.h"
 #include "flexmap/experiment/experiment_config.h"
 #include "flexmap/inference/predict.h"
@@ -93,14 +94,11 @@ int run_bench(AppContext& ctx) {
   std::printf("%-6s %-5s %3s %3s | %9s %9s | %8s | %6s %6s %6s %6s | %8s\n", "preset", "dev", "V", "T", "best s",
               "mean s", "frames/s", "geom", "fusion", "enh", "dec", "peak MiB");
   for (const std::string& preset : model_path ? std::vector<std::string>{"export"} : presets) {
-    const bool paper = preset == "paper";
-    auto config = load_experiment_config(
-                      paper ? "configs/_base_/model/flexmap_paper.yaml" : "configs/_base_/model/flexmap_tiny.yaml",
-                      {"run.name=bench", "model.geometry.random_weights=true"})  // timing only
-                      .options;
+    const auto bench = benchmark_preset(preset == "export" ? "tiny" : preset);
+    const auto& config = bench.options;
     deploy::ExportSettings settings;
-    settings.height = paper ? 294 : 112;
-    settings.width = paper ? 518 : 196;
+    settings.height = bench.image_size[0];
+    settings.width = bench.image_size[1];
     for (const torch::Device& device : devices) {
       const std::string dev = device.str();
       std::optional<deploy::InferenceModel> exported;

@@ -84,7 +84,7 @@ int run_checkpoint(AppContext& ctx, const std::string& checkpoint) {
   const std::string device = rank_device(opts.run().device(), ctx.dist);
   net->to(torch::Device(device));
   const std::string file = training::model_file(checkpoint);
-  io::LoadOptions lo;
+  io::LoadSettings lo;
   lo.strict = true;
   io::load_state_dict(*net, file, lo);
   spdlog::info("model weights from {}", file);
@@ -123,7 +123,7 @@ int run_eval(AppContext& ctx) {
     streams.insert(it->second.begin(), it->second.end());
   }
 
-  ReadOptions read;
+  ReadSettings read;
   read.num_threads = static_cast<int>(eval.num_threads());
   const ResultFile gt = read_result_file(*gt_path, FileKind::kGroundTruth, read);
   const bool ego = read_result_meta(*pred_path, FileKind::kPredictions).frame == CoordinateFrame::kEgo;

@@ -70,7 +70,7 @@ int run_export(AppContext& ctx) {
   model::FlexMap net(opts.model());
   net->to(torch::Device(opts.run().device()));
   const std::string file = training::model_file(*checkpoint);
-  io::LoadOptions lo;
+  io::LoadSettings lo;
   lo.strict = true;
   io::load_state_dict(*net, file, lo);
   spdlog::info("model weights from {}", file);

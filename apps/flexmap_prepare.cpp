@@ -30,7 +30,7 @@ void write_ground_truth(const data::Dataset& dataset, const std::function<std::s
   evaluation::ResultFile file;
   file.meta.bev_range = dataset.options().gt().bev_range();
   const std::string folder = fs::path(path).parent_path().string();
-  ProgressOptions po;
+  ProgressSettings po;
   po.unit = "samples";
   Progress progress("ground_truth.json", dataset.size(), po);
   for (int64_t i = 0; i < dataset.size(); ++i) {

@@ -69,7 +69,7 @@ int main(int argc, char** argv) {
   return run_app(spec, argc, argv, [](AppContext& ctx) {
     const auto& options = ctx.config->options.data();
     if (const auto dir = ctx.cli.value("nuscenes")) {
-      NuscenesWriteOptions w;
+      NuscenesWriteSettings w;
       w.root = *dir;
       if (const auto v = ctx.cli.value("version")) w.version = *v;
       if (const auto n = ctx.cli.value("scenes")) w.max_scenes = parse_count(*n, "scenes");

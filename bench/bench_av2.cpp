@@ -22,7 +22,6 @@
 #include <string>
 #include <vector>
 
-#include "bench/bench_args.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/memory_usage.h"
 #include "flexmap/data/av2/av2_gt.h"
@@ -32,6 +31,7 @@
 #include "flexmap/data/av2/log_views.h"
 #include "flexmap/data/av2/map_archive.h"
 #include "flexmap/data/synthetic/sample_drawing.h"
+#include "flexmap/experiment/app.h"
 #include "flexmap/geometry/gt_pipeline.h"
 #include "flexmap/io/arrow/arrow_reader.h"
 #include "flexmap/io/arrow/arrow_writer.h"
@@ -51,14 +51,14 @@ const char* kLog = "7fab2350-7eaf-3b7e-a39d-6937a4c1bede";
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-std::string fixture_log(int argc, char** argv) {
-  return bench::arg(argc, argv, "fixture", "tests/fixtures/av2/val") + "/" + kLog;
+std::string fixture_log(const CommandLine& cli) {
+  return cli.value("fixture").value_or("tests/fixtures/av2/val") + "/" + kLog;
 }
 
-int bench_log(int argc, char** argv) {
-  const std::string src = fixture_log(argc, argv);
-  const std::string work = bench::arg(argc, argv, "work", "work_dirs/bench_av2");
-  const int threads = std::stoi(bench::arg(argc, argv, "threads", "2"));
+int bench_log(const CommandLine& cli) {
+  const std::string src = fixture_log(cli);
+  const std::string work = cli.value("work").value_or("work_dirs/bench_av2");
+  const auto threads = static_cast<int>(cli.positive("threads").value_or(2));
   const std::string dir = work + "/val/" + kLog;
   fs::remove_all(work);
   fs::create_directories(dir + "/sensors/lidar");
@@ -88,7 +88,7 @@ int bench_log(int argc, char** argv) {
   if (!index.problems.empty()) throw input_error(dir, index.problems[0].str());
   std::printf("  index: %.3f s (%lld samples, %lld dropped); peak RSS %.3f GiB\n", index_s,
               static_cast<long long>(index.samples.size()), static_cast<long long>(index.dropped_frames),
-              (flexmap::peak_resident_mib() / 1024.0));
+              flexmap::peak_resident_gib());
   geometry::GtOptions gt;
   double gt_s[2] = {0, 0};
   int64_t elements = 0, points = 0;
@@ -101,7 +101,7 @@ int bench_log(int argc, char** argv) {
     points = cache.num_points();
     std::printf("  GT on %d thread(s): %.2f s, %.0f samples/s (%lld elements, %lld points); peak RSS %.3f GiB\n", n,
                 gt_s[k], static_cast<double>(index.samples.size()) / gt_s[k], static_cast<long long>(elements),
-                static_cast<long long>(points), (flexmap::peak_resident_mib() / 1024.0));
+                static_cast<long long>(points), flexmap::peak_resident_gib());
   }
   std::printf("  700 training logs: index %.0f s, GT %.0f min on 1 thread, %.0f min on %d, cache %.2f GB\n",
               700 * index_s, 700 * gt_s[0] / 60, 700 * gt_s[1] / 60, threads,
@@ -124,10 +124,10 @@ size_t decoded_bytes(const io::arrow::Table& t) {
   return n;
 }
 
-int bench_picture(int argc, char** argv) {
-  const std::string log = fixture_log(argc, argv);
-  const std::string out = bench::arg(argc, argv, "out", "docs/av2_fixture_gt.png");
-  const size_t k = static_cast<size_t>(std::stoll(bench::arg(argc, argv, "pose", "902")));
+int bench_picture(const CommandLine& cli) {
+  const std::string log = fixture_log(cli);
+  const std::string out = cli.value("out").value_or("docs/av2_fixture_gt.png");
+  const auto k = static_cast<size_t>(cli.non_negative("pose").value_or(902));
   const PoseTrack poses = PoseTrack::from_table(io::arrow::read_arrow_file(log + "/city_SE3_egovehicle.feather"));
   if (k >= poses.timestamps().size())
     throw usage_error("--pose must be below " + std::to_string(poses.timestamps().size()));
@@ -148,9 +148,9 @@ int bench_picture(int argc, char** argv) {
   return 0;
 }
 
-int bench_arrow(int argc, char** argv) {
-  const std::string file = fixture_log(argc, argv) + "/city_SE3_egovehicle.feather";
-  const int repeat = std::stoi(bench::arg(argc, argv, "repeat", "300"));
+int bench_arrow(const CommandLine& cli) {
+  const std::string file = fixture_log(cli) + "/city_SE3_egovehicle.feather";
+  const auto repeat = static_cast<int>(cli.positive("repeat").value_or(300));
   std::ifstream in(file, std::ios::binary);
   const std::string bytes{std::istreambuf_iterator<char>(in), {}};
   io::arrow::Table t;
@@ -207,18 +207,20 @@ int bench_arrow(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string what = argc > 1 ? argv[1] : "";
-  try {
-    if (what == "log") return bench_log(argc, argv);
-    if (what == "arrow") return bench_arrow(argc, argv);
-    if (what == "picture") return bench_picture(argc, argv);
-    std::fprintf(stderr, "usage: bench_av2 log [--fixture DIR] [--work W] [--threads N] | arrow [--repeat N]\n");
-    return 2;
-  } catch (const Error& e) {
-    std::fprintf(stderr, "bench_av2: error: %s\n", e.what());
-    return e.exit_code();
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bench_av2: error: %s\n", e.what());
-    return 2;
-  }
+  flexmap::AppSpec spec{"bench_av2", "Argoverse 2 reading speed on the fixture log.", false, {}};
+  spec.commands = {{"log", "index the fixture log at the release's scale and build its GT"},
+                   {"arrow", "Feather (Arrow IPC, LZ4) reads"},
+                   {"picture", "the GT of one sweep drawn in each view frame"}};
+  spec.options = {{"fixture", "DIR", "the fixture's split folder (default tests/fixtures/av2/val)", false},
+                  {"work", "W", "log: the scratch folder (default work_dirs/bench_av2)", false},
+                  {"threads", "N", "log: threads (default 2)", false},
+                  {"repeat", "N", "arrow: reads of the fixture's pose table (default 300)", false},
+                  {"out", "FILE", "picture: the PNG (default docs/av2_fixture_gt.png)", false},
+                  {"pose", "K", "picture: the sweep (default 902)", false}};
+  return flexmap::experiment::run_app(spec, argc, argv, [](flexmap::experiment::AppContext& ctx) {
+    const auto& cli = ctx.cli;
+    if (cli.command() == "log") return bench_log(cli);
+    if (cli.command() == "arrow") return bench_arrow(cli);
+    return bench_picture(cli);
+  });
 }

@@ -33,11 +33,11 @@
 
 #include <torch/torch.h>
 
-#include "bench_args.h"
 #include "flexmap/distributed/communicator.h"
 #include "flexmap/distributed/environment.h"
 #include "flexmap/distributed/gradient_buckets.h"
 #include "flexmap/distributed/launcher.h"
+#include "flexmap/experiment/app.h"
 #include "flexmap/experiment/experiment_config.h"
 #include "flexmap/model/flexmap.h"
 
@@ -45,7 +45,6 @@ namespace {
 
 using namespace flexmap;
 using namespace flexmap::experiment;
-using bench::arg;
 using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
@@ -203,40 +202,36 @@ int run_overlap_rank(const OverlapArgs& a) {
   return 0;
 }
 
-}  // namespace
+int run(AppContext& ctx, int argc, char** argv) {
+  const auto& cli = ctx.cli;
+  const auto steps = static_cast<int>(cli.positive("steps").value_or(10));
+  const auto bucket_list = cli.number_list("bucket-mb");
+  const auto shapes = cli.value("shapes");
+  if (shapes) return run_rank(*shapes, steps, cli.number("bucket-mb").value_or(25));
 
-int main(int argc, char** argv) {
-  const int steps = std::stoi(arg(argc, argv, "steps", "10"));
-  const double bucket_mb = std::stod(arg(argc, argv, "bucket-mb", "25"));
-  const std::string shapes = arg(argc, argv, "shapes", "");
-  if (!shapes.empty()) return run_rank(shapes, steps, bucket_mb);
-
-  const std::string config = arg(argc, argv, "config", "configs/flexmap_nuscenes.yaml");
-  const int ranks = std::stoi(arg(argc, argv, "ranks", "2"));
-  const double busbw = std::stod(arg(argc, argv, "nccl-busbw-gbs", "230"));
+  const std::string config = cli.value("config").value_or("configs/flexmap_nuscenes.yaml");
+  const auto ranks = static_cast<int>(cli.positive("ranks").value_or(2));
+  const double busbw = cli.number("nccl-busbw-gbs").value_or(230);
   std::vector<std::string> overrides = {"model.geometry.random_weights=true"};
-  for (int i = 1; i + 1 < argc; ++i) {
-    if (std::string(argv[i]) == "--set") overrides.push_back(argv[i + 1]);
-  }
-  if (bench::has_flag(argc, argv, "overlap")) {
+  for (const auto& o : cli.values("set")) overrides.push_back(o);
+  if (cli.flag("overlap")) {
     OverlapArgs a;
     a.config = config;
     a.overrides = overrides;
     a.steps = steps;
-    a.bucket_mb.clear();
-    std::stringstream list(arg(argc, argv, "bucket-mb", "25,1"));
-    for (std::string item; std::getline(list, item, ',');) a.bucket_mb.push_back(std::stod(item));
+    a.bucket_mb = bucket_list.value_or(std::vector<double>{25, 1});
     const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    a.threads = std::stoi(arg(argc, argv, "threads", std::to_string(std::max(1, cores / ranks))));
-    a.views = std::stoll(arg(argc, argv, "views", "2"));
-    a.frames = std::stoll(arg(argc, argv, "frames", "1"));
-    a.sequences = std::stoll(arg(argc, argv, "sequences", "3"));
+    a.threads = static_cast<int>(cli.positive("threads").value_or(std::max(1, cores / ranks)));
+    a.views = cli.positive("views").value_or(2);
+    a.frames = cli.positive("frames").value_or(1);
+    a.sequences = cli.positive("sequences").value_or(3);
     if (dist::read_dist_env().distributed()) return run_overlap_rank(a);
-    dist::LaunchOptions lo;
+    dist::LaunchSettings lo;
     lo.nproc = ranks;
     std::vector<std::string> child(argv, argv + argc);
     return dist::launch_local(lo, child);
   }
+  const double bucket_mb = cli.number("bucket-mb").value_or(25);
   const auto options = load_experiment_config(config, overrides).options;
   int64_t numel = 0;
   const std::string file = "/tmp/bench_dist_shapes_" + std::to_string(::getpid()) + ".txt";
@@ -254,7 +249,7 @@ int main(int argc, char** argv) {
                 static_cast<double>(numel) / 1e6);
   }
   std::fflush(stdout);
-  dist::LaunchOptions lo;
+  dist::LaunchSettings lo;
   lo.nproc = ranks;
   const int code = dist::launch_local(
       lo, {argv[0], "--shapes", file, "--steps", std::to_string(steps), "--bucket-mb", std::to_string(bucket_mb)});
@@ -263,4 +258,27 @@ int main(int argc, char** argv) {
   std::printf("NCCL ring on 8 GPUs at %.0f GB/s bus bandwidth: 2 x 7/8 x %.1f MB / %.0f GB/s = %.2f ms per step\n",
               busbw, bytes / 1e6, busbw, 2 * 7.0 / 8.0 * bytes / (busbw * 1e9) * 1e3);
   return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  flexmap::AppSpec spec{
+      "bench_dist", "Time the gradient all-reduce of multi-process training (CPU Gloo, loopback).", false, {}};
+  spec.options = {
+      {"config", "FILE",
+       "experiment config whose trainable parameters are summed (default configs/flexmap_nuscenes.yaml)", false},
+      {"set", "KEY=VALUE", "override a config value (repeatable)", true},
+      {"ranks", "N", "processes (default 2)", false},
+      {"steps", "N", "timed steps (default 10)", false},
+      {"bucket-mb", "MB", "bucket size (--overlap: a comma list, default 25,1; else default 25)", false},
+      {"nccl-busbw-gbs", "G", "bus bandwidth of the NCCL estimate for 8 GPUs (default 230)", false},
+      {"overlap", "", "time backward, the bucketed all-reduce and the overlapped one on the real model", false},
+      {"threads", "N", "--overlap: intra-op threads per rank (default cores / ranks)", false},
+      {"views", "V", "--overlap: views per sequence (default 2)", false},
+      {"frames", "T", "--overlap: frames per sequence (default 1)", false},
+      {"sequences", "B", "--overlap: sequences per rank (default 3)", false},
+      {"shapes", "FILE", "(internal) one rank of the plain benchmark, parameter shapes from FILE", false}};
+  return flexmap::experiment::run_app(spec, argc, argv,
+                                      [&](flexmap::experiment::AppContext& ctx) { return run(ctx, argc, argv); });
 }

@@ -17,7 +17,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -29,10 +28,10 @@
 #include <spdlog/spdlog.h>
 
 #include "flexmap/core/memory_usage.h"
-#include "flexmap/core/threading/runtime_env.h"
 #include "flexmap/evaluation/evaluator.h"
 #include "flexmap/evaluation/report.h"
 #include "flexmap/evaluation/result_file.h"
+#include "flexmap/experiment/app.h"
 #include "flexmap/geometry/polyline.h"
 
 namespace {
@@ -152,7 +151,7 @@ constexpr double kStreamingBoundMib = 256;
 int read_val_files(const std::string& dir, int threads, bool whole) {
   const std::string pred_path = dir + "/predictions.json", gt_path = dir + "/ground_truth.json";
   const double pred_mb = file_mb(pred_path), gt_mb = file_mb(gt_path);
-  ReadOptions ro;
+  ReadSettings ro;
   ro.num_threads = threads;
   EvalOptions o;
   o.num_threads(threads);
@@ -221,37 +220,14 @@ int read_val_files(const std::string& dir, int threads, bool whole) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  flexmap::threading::apply_runtime_env(argc, argv);
-  int64_t frames = 6000, miou_frames = 1000, points = 100, samples = 6019;
-  std::vector<int64_t> threads = {1, 2};
-  std::string val_dir;
-  bool read_only = false, whole = false;
-  for (int i = 1; i < argc; ++i) {
-    const char* arg = argv[i];
-    if (std::strcmp(arg, "--read-only") == 0) {
-      read_only = true;
-      continue;
-    }
-    if (std::strcmp(arg, "--whole") == 0) {
-      whole = true;
-      continue;
-    }
-    if (i + 1 >= argc) break;
-    const char* value = argv[++i];
-    if (std::strcmp(arg, "--val-files") == 0) val_dir = value;
-    if (std::strcmp(arg, "--points") == 0) points = std::stoll(value);
-    if (std::strcmp(arg, "--samples") == 0) samples = std::stoll(value);
-    if (std::strcmp(arg, "--frames") == 0) frames = std::stoll(value);
-    if (std::strcmp(arg, "--miou-frames") == 0) miou_frames = std::stoll(value);
-    if (std::strcmp(arg, "--threads") == 0) {
-      threads.clear();
-      for (const char* s = value; *s;) {
-        threads.push_back(std::strtoll(s, const_cast<char**>(&s), 10));
-        if (*s == ',') ++s;
-      }
-    }
-  }
+int run(flexmap::experiment::AppContext& ctx) {
+  const auto& cli = ctx.cli;
+  const int64_t frames = cli.positive("frames").value_or(6000),
+                miou_frames = cli.positive("miou-frames").value_or(1000), points = cli.positive("points").value_or(100),
+                samples = cli.positive("samples").value_or(6019);
+  const std::vector<int64_t> threads = cli.positive_list("threads").value_or(std::vector<int64_t>{1, 2});
+  const std::string val_dir = cli.value("val-files").value_or("");
+  const bool read_only = cli.flag("read-only"), whole = cli.flag("whole");
   spdlog::set_level(spdlog::level::warn);
   if (!val_dir.empty()) {
     const int t = static_cast<int>(threads.back());
@@ -312,4 +288,20 @@ int main(int argc, char** argv) {
     }
   }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  flexmap::AppSpec spec{
+      "bench_eval", "Speed of the evaluation: metrics, mIoU, result files at dataset scale.", false, {}};
+  spec.options = {
+      {"frames", "N", "view frames of the metrics run (default 6000)", false},
+      {"threads", "LIST", "thread counts, comma separated (default 1,2; --val-files: the last)", false},
+      {"miou-frames", "M", "view frames of the mIoU run (default 1000)", false},
+      {"val-files", "DIR", "write a nuScenes-val-sized result-file pair into DIR and time reading and scoring it",
+       false},
+      {"points", "P", "--val-files: points per element (default 100)", false},
+      {"samples", "N", "--val-files: samples (default 6019)", false},
+      {"read-only", "", "--val-files: time the files already in DIR (the benchmark's second process)", false},
+      {"whole", "", "--val-files: time the whole flexmap_eval path", false}};
+  return flexmap::experiment::run_app(spec, argc, argv, run);
 }

@@ -4,11 +4,11 @@
 // Prints, per (V, T), the wall time of geometry / fusion / enhancer / decoder (best of `repeats`
 // after one warm-up) and the share of the non-backbone parts. --train times forward + backward of
 // a scalar loss instead (tiny preset). Sizes: tiny = configs/_base_/model/flexmap_tiny.yaml at
-// 112 x 196, paper = configs/_base_/model/flexmap_paper.yaml (VGGT-1B, random weights) at 294 x 518.
+// the tiny image size, paper = configs/_base_/model/flexmap_paper.yaml (VGGT-1B, random weights) at
+// the paper's (bench_presets.h: 112 x 196 and 294 x 518).
 #include <chrono>
 #include <cstdio>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -16,50 +16,40 @@
 #include <torch/csrc/autograd/profiler_legacy.h>
 #include <torch/torch.h>
 
-#include "bench_args.h"
-#include "flexmap/core/threading/runtime_env.h"
-#include "flexmap/experiment/experiment_config.h"
+#include "flexmap/experiment/app.h"
+#include "flexmap/experiment/benchmark_presets.h"
 #include "flexmap/model/flexmap.h"
 
 namespace {
 
 using namespace flexmap;
 using namespace flexmap::experiment;
-using bench::arg;
-using bench::has_flag;
-using bench::parse_list;
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  flexmap::threading::apply_runtime_env(argc, argv);
-  const std::string preset = arg(argc, argv, "preset", "tiny");
-  const bool paper = preset == "paper";
-  const auto views = parse_list(arg(argc, argv, "views", "1,2,6"));
-  const auto frames = parse_list(arg(argc, argv, "frames", "1,3"));
-  const int64_t h = std::stoll(arg(argc, argv, "height", paper ? "294" : "112"));
-  const int64_t w = std::stoll(arg(argc, argv, "width", paper ? "518" : "196"));
-  const int repeats = std::stoi(arg(argc, argv, "repeats", "2"));
-  int threads = std::stoi(arg(argc, argv, "threads", "0"));
+int run(AppContext& ctx) {
+  const auto& cli = ctx.cli;
+  const std::string preset = cli.value("preset").value_or("tiny");
+  const auto bench = benchmark_preset(preset);
+  const auto views = cli.positive_list("views").value_or(std::vector<int64_t>{1, 2, 6});
+  const auto frames = cli.positive_list("frames").value_or(std::vector<int64_t>{1, 3});
+  const int64_t h = cli.positive("height").value_or(bench.image_size[0]);
+  const int64_t w = cli.positive("width").value_or(bench.image_size[1]);
+  const auto repeats = static_cast<int>(cli.non_negative("repeats").value_or(2));
+  auto threads = static_cast<int>(cli.non_negative("threads").value_or(0));
   if (threads <= 0) threads = static_cast<int>(std::thread::hardware_concurrency());
   torch::set_num_threads(threads);
-  const bool train = has_flag(argc, argv, "train");
-  const std::string profile = arg(argc, argv, "profile", "");  // chrome trace of the last repeat
+  const bool train = cli.flag("train");
+  const std::string profile = cli.value("profile").value_or("");  // chrome trace of the last repeat
 
-  const std::string fragment =
-      paper ? "configs/_base_/model/flexmap_paper.yaml" : "configs/_base_/model/flexmap_tiny.yaml";
-  // Random weights: the benchmark times the computation, which does not depend on them.
-  auto options =
-      load_experiment_config(fragment, {"run.name=bench", "model.geometry.random_weights=true"}).options.model();
   torch::manual_seed(0);
-  model::FlexMap net(options);
+  model::FlexMap net(bench.options.model());
   if (train) {
     net->train();
   } else {
     net->eval();
   }
-  std::printf("bench_model: preset %s (%s), image %lldx%lld, %d threads, %s\n", preset.c_str(), fragment.c_str(),
-              static_cast<long long>(h), static_cast<long long>(w), threads, train ? "forward + backward" : "forward");
+  std::printf("bench_model: preset %s (%s), image %lldx%lld, %d threads, %s\n", preset.c_str(),
+              bench.model_config.c_str(), static_cast<long long>(h), static_cast<long long>(w), threads,
+              train ? "forward + backward" : "forward");
   std::printf("%4s %3s %4s | %9s %9s %9s %9s | %9s | %s\n", "V", "T", "S", "geometry", "fusion", "enhancer", "decoder",
               "total s", "fusion+enhancer+decoder share");
   for (const int64_t t : frames) {
@@ -96,4 +86,20 @@ int main(int argc, char** argv) {
     }
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  flexmap::AppSpec spec{"bench_model", "Time the FlexMap forward pass (or forward + backward) per stage.", false, {}};
+  spec.options = {{"preset", "tiny|paper", "model and image size (default tiny)", false},
+                  {"views", "LIST", "numbers of views, comma separated (default 1,2,6)", false},
+                  {"frames", "LIST", "numbers of frames T, comma separated (default 1,3)", false},
+                  {"height", "H", "image height (default: the preset's)", false},
+                  {"width", "W", "image width (default: the preset's)", false},
+                  {"repeats", "N", "timed repeats after one warm-up, best kept (default 2; 0: one cold run)", false},
+                  {"threads", "N", "intra-op threads (default 0: every hardware thread)", false},
+                  {"train", "", "forward + backward of a scalar loss instead of the forward", false},
+                  {"profile", "FILE", "write a chrome trace of the last repeat", false}};
+  return flexmap::experiment::run_app(spec, argc, argv, run);
 }

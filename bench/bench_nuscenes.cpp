@@ -21,30 +21,31 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "bench/bench_args.h"
 #include "flexmap/core/error.h"
 #include "flexmap/core/memory_usage.h"
 #include "flexmap/data/image_loader.h"
 #include "flexmap/data/nuscenes/nuscenes_dataset.h"
 #include "flexmap/data/nuscenes/nuscenes_index.h"
 #include "flexmap/data/nuscenes/tables.h"
+#include "flexmap/experiment/app.h"
+#include "flexmap/experiment/benchmark_presets.h"
 
 namespace {
 
 using namespace flexmap;
 using Clock = std::chrono::steady_clock;
 
-int bench_tables(int argc, char** argv) {
-  const std::string dir = bench::arg(argc, argv, "dir", "");
-  const std::string version = bench::arg(argc, argv, "version", "v1.0-trainval");
-  const int threads = std::stoi(bench::arg(argc, argv, "threads", "2"));
+int bench_tables(const CommandLine& cli) {
+  const std::string dir = cli.value("dir").value_or("");
+  const std::string version = cli.value("version").value_or("v1.0-trainval");
+  const auto threads = static_cast<int>(cli.positive("threads").value_or(2));
   if (dir.empty()) throw usage_error("tables needs --dir (write a table set with bench_nuscenes_gen)");
   const auto t0 = Clock::now();
   const auto t = data::nuscenes::NuscenesTables::load(dir, version, threads);
   const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
   std::printf("tables %s/%s threads %d\n", dir.c_str(), version.c_str(), threads);
   std::printf("  %.2f GB of JSON in %.1f s (%.0f MB/s); peak RSS %.2f GiB\n", t.stats.bytes / 1e9, secs,
-              t.stats.bytes / 1e6 / secs, (flexmap::peak_resident_mib() / 1024.0));
+              t.stats.bytes / 1e6 / secs, flexmap::peak_resident_gib());
   std::printf("  rows: scene %zu sample %zu sample_data %lld (key frames kept %zu) ego_pose %lld (kept %zu)\n",
               t.scenes.size(), t.samples.size(), static_cast<long long>(t.stats.sample_data_rows), t.key_frames.size(),
               static_cast<long long>(t.stats.ego_pose_rows), t.ego_poses.size());
@@ -55,7 +56,7 @@ int bench_tables(int argc, char** argv) {
   const auto index = data::nuscenes::index_split(t, names, data::nuscenes::rig_channels());
   std::printf("  index of %zu scenes: %zu samples, %zu problems in %.2f s; peak RSS %.2f GiB\n", names.size(),
               index.samples.size(), index.problems.size(), std::chrono::duration<double>(Clock::now() - t1).count(),
-              (flexmap::peak_resident_mib() / 1024.0));
+              flexmap::peak_resident_gib());
   return 0;
 }
 
@@ -107,15 +108,16 @@ double decode_rate(const std::vector<std::string>& files, int threads, int64_t h
   return static_cast<double>(total) / std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-int bench_images(int argc, char** argv) {
-  const int count = std::stoi(bench::arg(argc, argv, "count", "120"));
-  const int threads = std::stoi(bench::arg(argc, argv, "threads", "2"));
+int bench_images(const CommandLine& cli) {
+  const auto count = static_cast<int>(cli.positive("count").value_or(120));
+  const auto threads = static_cast<int>(cli.positive("threads").value_or(2));
   const std::string dir = std::filesystem::temp_directory_path().string() + "/flexmap_bench_jpeg";
-  const std::string from = bench::arg(argc, argv, "from", "");
+  const std::string from = cli.value("from").value_or("");
   std::vector<std::string> files;
   if (from.empty()) {
     files = write_images(dir, count);
   } else {  // 1600 x 900 JPEGs of a folder (e.g. a nuScenes samples/CAM_FRONT)
+    if (!std::filesystem::is_directory(from)) throw usage_error("--from " + from + ": no such folder");
     for (const auto& e : std::filesystem::directory_iterator(from)) {
       if (static_cast<int>(files.size()) < count && e.path().extension() == ".jpg") files.push_back(e.path().string());
     }
@@ -123,7 +125,9 @@ int bench_images(int argc, char** argv) {
   }
   std::printf("images: %zu JPEGs of 1600 x 900, %.0f KB each, %d decoding threads\n", files.size(),
               static_cast<double>(std::filesystem::file_size(files[0])) / 1024.0, threads);
-  for (const auto& [h, w] : std::vector<std::pair<int64_t, int64_t>>{{294, 518}, {84, 294}}) {
+  for (const std::string preset : {"paper", "smoke"}) {
+    const auto size = experiment::preset_image_size(preset);
+    const int64_t h = size[0], w = size[1];
     for (const bool reduced : {false, true}) {
       const int factor = reduced ? data::reduced_decode_factor(1600, 900, h, w) : 1;
       std::printf("  -> %lld x %lld, decode 1/%d: %.0f frames/s\n", static_cast<long long>(w),
@@ -137,17 +141,16 @@ int bench_images(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string what = argc > 1 ? argv[1] : "";
-  try {
-    if (what == "tables") return bench_tables(argc, argv);
-    if (what == "images") return bench_images(argc, argv);
-    std::fprintf(stderr, "usage: bench_nuscenes tables --dir D [--threads N] | images [--count N] [--threads N]\n");
-    return 2;
-  } catch (const Error& e) {
-    std::fprintf(stderr, "bench_nuscenes: error: %s\n", e.what());
-    return e.exit_code();
-  } catch (const std::exception& e) {  // a malformed number, a missing --from folder
-    std::fprintf(stderr, "bench_nuscenes: error: %s\n", e.what());
-    return 2;
-  }
+  flexmap::AppSpec spec{
+      "bench_nuscenes", "nuScenes reading speed: the tables at v1.0-trainval size, JPEG decoding.", false, {}};
+  spec.commands = {{"tables", "read and index the tables of --dir (bench_nuscenes_gen writes them)"},
+                   {"images", "decode and resize JPEGs to the paper's and the smoke recipe's sizes"}};
+  spec.options = {{"dir", "D", "tables: the table folder's parent", false},
+                  {"version", "V", "tables: the table folder (default v1.0-trainval)", false},
+                  {"threads", "N", "threads (default 2)", false},
+                  {"count", "N", "images: JPEGs (default 120)", false},
+                  {"from", "DIR", "images: decode the JPEGs of DIR instead of generated ones", false}};
+  return flexmap::experiment::run_app(spec, argc, argv, [](flexmap::experiment::AppContext& ctx) {
+    return ctx.cli.command() == "tables" ? bench_tables(ctx.cli) : bench_images(ctx.cli);
+  });
 }

@@ -1,19 +1,20 @@
 // Throughput of the synthetic world on one core (not a unit test):
 //   bench_synthetic [--samples 24] [--rig nuscenes6|av2_7] [--texel M (0 = auto)] [--cameras N (first N; 0 = all)]
-// For 294x518 and 112x196 images: full samples (world + GT + all rig images) per second and camera
-// frames per second, and the share of the time spent without images (world + GT only).
+// For the paper's and the tiny preset's image sizes (294 x 518, 112 x 196: benchmark_presets.h): full samples (world +
+// GT + all rig images) per second and camera frames per second, and the share of the time spent without images (world +
+// GT only).
 #include <time.h>
 
 #include <chrono>
 #include <cstdio>
-#include <cstring>
 #include <string>
 
 #include <opencv2/core.hpp>
 
-#include "flexmap/core/threading/runtime_env.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
 #include "flexmap/data/synthetic/synthetic_factory.h"
+#include "flexmap/experiment/app.h"
+#include "flexmap/experiment/benchmark_presets.h"
 
 using namespace flexmap::data;
 using namespace flexmap::data::synthetic;
@@ -29,29 +30,16 @@ double cpu_s() {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  flexmap::threading::apply_runtime_env(argc, argv);
-  int samples = 24;
-  std::string rig = "nuscenes6";
-  double texel = 0.0;  // 0 = the automatic texel size
-  int cameras = 0;     // render only the first N cameras of the rig (0 = all)
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--samples"))
-      samples = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--rig"))
-      rig = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--texel"))
-      texel = std::atof(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--cameras"))
-      cameras = std::atoi(argv[i + 1]);
-    else {
-      std::fprintf(stderr, "usage: bench_synthetic [--samples N] [--rig nuscenes6|av2_7] [--texel M] [--cameras N]\n");
-      return 2;
-    }
-  }
-  cv::setNumThreads(0);  // OpenCV sequential: one core
+int run(flexmap::experiment::AppContext& ctx) {
+  const auto& cli = ctx.cli;
+  const auto samples = static_cast<int>(cli.positive("samples").value_or(24));
+  const std::string rig = cli.value("rig").value_or("nuscenes6");
+  const double texel = cli.number("texel").value_or(0.0);                          // 0 = the automatic texel size
+  const auto cameras = static_cast<int>(cli.non_negative("cameras").value_or(0));  // the first N of the rig (0 = all)
+  cv::setNumThreads(0);                                                            // OpenCV sequential: one core
   std::printf("synthetic world, one thread, rig %s, %d samples per size\n", rig.c_str(), samples);
-  for (const auto& size : {std::vector<int64_t>{294, 518}, std::vector<int64_t>{112, 196}}) {
+  for (const std::string preset : {"paper", "tiny"}) {
+    const auto size = flexmap::experiment::preset_image_size(preset);
     DataOptions o;
     o.image_size(size);
     o.synthetic().rig(rig).num_train_samples(100000).texel_size(texel);
@@ -76,4 +64,13 @@ int main(int argc, char** argv) {
         1e3 * wall / samples, 1e3 * cpu / samples, 1e3 * no_images / samples, ground_texel_size(o));
   }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  flexmap::AppSpec spec{"bench_synthetic", "Throughput of the synthetic world on one core.", false, {}};
+  spec.options = {{"samples", "N", "samples per image size (default 24)", false},
+                  {"rig", "NAME", "nuscenes6 or av2_7 (default nuscenes6)", false},
+                  {"texel", "M", "texel size in m (default 0: automatic)", false},
+                  {"cameras", "N", "render the rig's first N cameras only (default 0: all)", false}};
+  return flexmap::experiment::run_app(spec, argc, argv, run);
 }

@@ -8,8 +8,9 @@
 // before each S through /proc/self/clear_refs), then the step's phases: the forward's stages
 // (FlexMapImpl::forward_timed), the loss (targets matched per view and layer), the backward
 // pass and gradient clipping + AdamW. The step is the trainer's own (Trainer::run_step: device
-// copies, the finiteness checks, the schedule's lr at steps 0, 1, ...), so since 077e725 its time
-// includes what the trainer does around the model, and a config the trainer rejects fails here.
+// copies, the finiteness checks, the agreement of the step), so its time includes what the trainer
+// does around the model, and a config the trainer rejects fails here; it runs at the optimiser's
+// first learning rate (the schedule is a hook of Trainer::run, and time does not depend on it).
 // On CUDA (--set run.device=cuda) the peak is also the CUDA allocator's (reset before each S), and
 // the trainer synchronises the device at the end of each step. --json adds one JSON line per S.
 #include <chrono>
@@ -22,10 +23,10 @@
 
 #include <torch/torch.h>
 
-#include "bench_args.h"
+#include "flexmap/core/error.h"
 #include "flexmap/core/memory_usage.h"
-#include "flexmap/core/threading/runtime_env.h"
 #include "flexmap/data/data_options.h"
+#include "flexmap/experiment/app.h"
 #include "flexmap/experiment/env_info.h"
 #include "flexmap/experiment/experiment_config.h"
 #include "flexmap/model/flexmap.h"
@@ -37,30 +38,22 @@ namespace {
 
 using namespace flexmap;
 using namespace flexmap::experiment;
-using bench::arg;
-using bench::parse_list;
 using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  flexmap::threading::apply_runtime_env(argc, argv);
-  const std::string config = arg(argc, argv, "config", "configs/smoke.yaml");
-  const auto sizes = parse_list(arg(argc, argv, "sizes", "2,6,12,24"));
-  const int64_t fpb = std::stoll(arg(argc, argv, "frames-per-batch", "24"));
-  const int steps = std::stoi(arg(argc, argv, "steps", "3"));
-  bool json = false;
-  for (int i = 1; i < argc; ++i) json = json || std::string(argv[i]) == "--json";
-  int threads = std::stoi(arg(argc, argv, "threads", "0"));
+int run(AppContext& ctx) {
+  const auto& cli = ctx.cli;
+  const std::string config = cli.value("config").value_or("configs/smoke.yaml");
+  const auto sizes = cli.positive_list("sizes").value_or(std::vector<int64_t>{2, 6, 12, 24});
+  const int64_t fpb = cli.positive("frames-per-batch").value_or(24);
+  const auto steps = static_cast<int>(cli.positive("steps").value_or(3));
+  const bool json = cli.flag("json");
+  auto threads = static_cast<int>(cli.non_negative("threads").value_or(0));
   if (threads <= 0) threads = static_cast<int>(std::thread::hardware_concurrency());
   torch::set_num_threads(threads);
 
-  std::vector<std::string> overrides;  // every --set KEY=VALUE
-  for (int i = 1; i + 1 < argc; ++i) {
-    if (std::string(argv[i]) == "--set") overrides.push_back(argv[i + 1]);
-  }
+  const auto overrides = cli.values("set");
   const auto options = load_experiment_config(config, overrides).options;
   training::Trainer trainer(trainer_options(options), "", "");  // the trainer's own step, timed
   const auto& scenes = trainer.dataset().scenes();
@@ -110,7 +103,7 @@ int main(int argc, char** argv) {
     step_s /= steps;
     std::printf("%4lld %4lld %4lld %10.3f %10.3f %10.2f %10.3f\n", static_cast<long long>(s), static_cast<long long>(b),
                 static_cast<long long>(plan.num_frames), data_s, step_s, static_cast<double>(b * s) / step_s,
-                peak_resident_mib() / 1024.0);
+                peak_resident_gib());
     const double cuda_mib = flexmap::experiment::cuda_peak_mib(trainer.options().device);
     std::printf(
         "     phases s: geometry %.3f fusion %.3f enhancer %.3f decoder %.3f loss %.3f backward %.3f "
@@ -125,11 +118,25 @@ int main(int argc, char** argv) {
           "\"activation_checkpointing\": %s, \"bf16\": %s}\n",
           trainer.options().device.c_str(), static_cast<long long>(s), static_cast<long long>(b),
           static_cast<long long>(plan.num_frames), data_s, step_s, static_cast<double>(b * s) / step_s,
-          peak_resident_mib() / 1024.0, cuda_mib >= 0 ? cuda_mib / 1024.0 : -1.0,
+          peak_resident_gib(), cuda_mib >= 0 ? cuda_mib / 1024.0 : -1.0,
           trainer.options().train.activation_checkpointing() ? "true" : "false",
           trainer.options().train.bf16() ? "true" : "false");
     }
     std::fflush(stdout);
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  flexmap::AppSpec spec{"bench_train", "Time training steps of a config per S = V x T.", false, {}};
+  spec.options = {{"config", "FILE", "experiment config (default configs/smoke.yaml)", false},
+                  {"set", "KEY=VALUE", "override a config value (repeatable)", true},
+                  {"sizes", "LIST", "S = V x T values, comma separated (default 2,6,12,24)", false},
+                  {"frames-per-batch", "N", "frames per step; B = N / S sequences (default 24)", false},
+                  {"steps", "N", "timed steps per S after one warm-up (default 3)", false},
+                  {"threads", "N", "intra-op threads (default 0: every hardware thread)", false},
+                  {"json", "", "one JSON line per S as well", false}};
+  return flexmap::experiment::run_app(spec, argc, argv, run);
 }

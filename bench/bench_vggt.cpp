@@ -23,8 +23,10 @@
 #include "flexmap/core/error.h"
 #include "flexmap/core/memory_usage.h"
 #include "flexmap/core/threading/blas.h"
-#include "flexmap/core/threading/runtime_env.h"
+#include "flexmap/experiment/app.h"
+#include "flexmap/experiment/benchmark_presets.h"
 #include "flexmap/experiment/env_info.h"
+#include "flexmap/experiment/experiment_config.h"
 #include "flexmap/io/state_dict.h"
 #include "flexmap/io/torch_zip.h"
 #include "flexmap/model/autocast.h"
@@ -58,15 +60,14 @@ double matmul_gflop_per_cpu_s() {
   return best;
 }
 
+// configs/_base_/geometry/vggt_<name>.yaml, frozen as in FlexMap (a no-grad forward), random weights.
 AggregatorOptions preset(const std::string& name) {
-  AggregatorOptions o;   // defaults = VGGT-1B
-  if (name == "tiny") {  // configs/_base_/geometry/vggt_tiny.yaml
-    o.embed_dim(64).depth(4).num_heads(4).mlp_ratio(2.0).out_layers({0, 1, 2, 3});
-    o.patch_embed().depth(2).num_heads(4).mlp_ratio(2.0);
-  } else if (name != "1b") {
-    throw flexmap::usage_error("unknown preset '" + name + "' (1b | tiny)");
-  }
-  return o;
+  if (name != "1b" && name != "tiny") throw flexmap::usage_error("unknown preset '" + name + "' (1b, tiny)");
+  return flexmap::experiment::load_experiment_config(
+             "configs/_base_/geometry/vggt_" + name + ".yaml",
+             {"run.name=bench", "model.geometry.frozen=true", "model.geometry.random_weights=true"})
+      .options.model()
+      .geometry();
 }
 
 double forward_flops(const AggregatorOptions& o, int64_t b, int64_t s, int64_t h, int64_t w) {
@@ -84,30 +85,20 @@ double forward_flops(const AggregatorOptions& o, int64_t b, int64_t s, int64_t h
   return f;
 }
 
-std::string arg(const std::vector<std::string>& args, const std::string& name, const std::string& fallback) {
-  for (size_t i = 0; i + 1 < args.size(); ++i) {
-    if (args[i] == name) return args[i + 1];
-  }
-  return fallback;
-}
-
-bool has(const std::vector<std::string>& args, const std::string& flag) {
-  return std::find(args.begin(), args.end(), flag) != args.end();
-}
-
-void bench_forward(const std::vector<std::string>& args) {
-  const std::string which = arg(args, "--preset", "both");
-  const std::string device_name = arg(args, "--device", "cpu");
+void bench_forward(const flexmap::CommandLine& cli) {
+  const std::string which = cli.value("preset").value_or("both");
+  const std::string device_name = cli.value("device").value_or("cpu");
   const torch::Device device(device_name);
-  const bool bf16 = has(args, "--bf16"), json = has(args, "--json");
+  const bool bf16 = cli.flag("bf16"), json = cli.flag("json");
   if (bf16 && !device.is_cuda()) throw flexmap::usage_error("--bf16 needs --device cuda (the CPU runs float32)");
   auto sync = [&] {
     if (device.is_cuda()) torch::cuda::synchronize(device.has_index() ? device.index() : -1);
   };
-  const int64_t h = std::stoll(arg(args, "--height", "294")), w = std::stoll(arg(args, "--width", "518"));
-  const int64_t s = std::stoll(arg(args, "--frames", "1"));
-  const int repeats = std::stoi(arg(args, "--repeats", "2"));
-  const int threads = std::stoi(arg(args, "--threads", "0"));  // 0 = every hardware thread
+  const auto paper = flexmap::experiment::preset_image_size("paper");
+  const int64_t h = cli.positive("height").value_or(paper[0]), w = cli.positive("width").value_or(paper[1]);
+  const int64_t s = cli.positive("frames").value_or(1);
+  const auto repeats = static_cast<int>(cli.positive("repeats").value_or(2));
+  const auto threads = static_cast<int>(cli.non_negative("threads").value_or(0));  // 0 = every hardware thread
   at::set_num_threads(threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency()));
   const auto blas = flexmap::threading::detect_blas();
   std::printf("threads %d, BLAS %s, tcmalloc %s\n", at::get_num_threads(), blas.library.c_str(),
@@ -143,7 +134,7 @@ void bench_forward(const std::vector<std::string>& args) {
       total += dt;
     }
     const double peak_mib = device.is_cuda() ? flexmap::experiment::cuda_peak_mib(device_name)
-                                             : (flexmap::peak_resident_mib() / 1024.0) * 1024.0;  // -1: not measurable
+                                             : flexmap::peak_resident_mib();  // -1: not measurable
     // The roof is measured right before and after the timed runs (this machine is shared).
     const double roof = 0.5 * (roof_before + roof_now());
     const double gflop = forward_flops(agg->options, 1, s, h, w) * 1e-9;
@@ -168,7 +159,7 @@ void bench_forward(const std::vector<std::string>& args) {
         "%-4s %ldx%ld x%ld frame(s): init %.1f s, forward best %.4f s (mean %.4f s over %d), %.1f GFLOP -> "
         "%.1f GFLOP/s = %.0f%% of the measured fp32 matmul %.1f GFLOP/s, peak RSS %.2f GiB\n",
         name.c_str(), static_cast<long>(h), static_cast<long>(w), static_cast<long>(s), t_init, best, total / runs,
-        runs, gflop, gflop / best, 100.0 * gflop / best / roof, roof, (flexmap::peak_resident_mib() / 1024.0));
+        runs, gflop, gflop / best, 100.0 * gflop / best / roof, roof, flexmap::peak_resident_gib());
     // CPU-time view (robust on a shared machine): GFLOP per CPU-second against the matmul's.
     const double roof_cpu = matmul_gflop_per_cpu_s();
     std::printf("     CPU time %.2f s: %.1f GFLOP per CPU-s = %.0f%% of matmul's %.1f GFLOP per CPU-s\n", best_cpu,
@@ -176,8 +167,8 @@ void bench_forward(const std::vector<std::string>& args) {
   }
 }
 
-void bench_save(const std::vector<std::string>& args) {
-  const std::string dir = arg(args, "--dir", "/tmp/flexmap_vggt_bench");
+void bench_save(const flexmap::CommandLine& cli) {
+  const std::string dir = cli.value("dir").value_or("/tmp/flexmap_vggt_bench");
   torch::manual_seed(0);
   Aggregator agg(preset("1b"));
   flexmap::io::NamedTensors tensors;
@@ -202,45 +193,50 @@ void bench_save(const std::vector<std::string>& args) {
     }
     std::printf("save %s: %.1f s\n", ext.c_str(), now_s() - t0);
   }
-  std::printf("peak RSS %.2f GiB\n", (flexmap::peak_resident_mib() / 1024.0));
+  std::printf("peak RSS %.2f GiB\n", flexmap::peak_resident_gib());
 }
 
-void bench_load(const std::vector<std::string>& args) {
-  const std::string file = arg(args, "--file", "");
-  if (file.empty()) throw flexmap::usage_error("load needs --file PATH");
+void bench_load(const flexmap::CommandLine& cli) {
+  const auto path = cli.value("file");
+  if (!path) throw flexmap::usage_error("load needs --file PATH");
+  const std::string file = *path;
   auto options = preset("1b");
   options.checkpoint(file);
   double t0 = now_s();
   Aggregator agg(options);  // construction (no random init) + strict load
   const double t_total = now_s() - t0;
-  const double rss = (flexmap::peak_resident_mib() / 1024.0);
+  const double rss = flexmap::peak_resident_gib();
   t0 = now_s();
   agg->load_checkpoint(file);  // the load alone, into the existing module
   std::printf(
       "load %s: construct + strict load %.1f s, peak RSS %.2f GiB; strict load alone %.1f s; "
       "peak RSS %.2f GiB\n",
-      file.c_str(), t_total, rss, now_s() - t0, (flexmap::peak_resident_mib() / 1024.0));
+      file.c_str(), t_total, rss, now_s() - t0, flexmap::peak_resident_gib());
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  flexmap::threading::apply_runtime_env(argc, argv);
-  const std::vector<std::string> args(argv + 1, argv + argc);
-  try {
-    const std::string mode = args.empty() ? "forward" : args[0];
-    if (mode == "forward") {
-      bench_forward(args);
-    } else if (mode == "save") {
-      bench_save(args);
-    } else if (mode == "load") {
-      bench_load(args);
-    } else {
-      throw flexmap::usage_error("usage: bench_vggt forward|save|load [options]");
-    }
-  } catch (const flexmap::Error& e) {
-    std::fprintf(stderr, "bench_vggt: %s\n", e.what());
-    return e.exit_code();
-  }
-  return 0;
+  flexmap::AppSpec spec{"bench_vggt", "Benchmarks of the VGGT geometry transformer.", false, {}};
+  spec.commands = {{"forward", "forward time and GFLOP/s next to the machine's matmul rate"},
+                   {"save", "VGGT-1B random weights -> DIR/model.pt and DIR/model.safetensors"},
+                   {"load", "strict load of a VGGT-1B state dict into a fresh module"}};
+  spec.options = {{"preset", "1b|tiny|both", "forward: the transformer (default both)", false},
+                  {"height", "H", "forward: image height (default: the paper's)", false},
+                  {"width", "W", "forward: image width (default: the paper's)", false},
+                  {"frames", "S", "forward: frames of the sequence (default 1)", false},
+                  {"repeats", "N", "forward: timed repeats after one warm-up (default 2)", false},
+                  {"threads", "N", "forward: intra-op threads (default 0: every hardware thread)", false},
+                  {"device", "DEV", "forward: cpu, cuda or cuda:N (default cpu)", false},
+                  {"bf16", "", "forward: bf16 autocast (CUDA only)", false},
+                  {"json", "", "forward: one JSON line per preset as well", false},
+                  {"dir", "DIR", "save: the folder (default /tmp/flexmap_vggt_bench)", false},
+                  {"file", "PATH", "load: the state dict", false}};
+  return flexmap::experiment::run_app(spec, argc, argv, [](flexmap::experiment::AppContext& ctx) {
+    const auto& cli = ctx.cli;
+    if (cli.command() == "forward") bench_forward(cli);
+    if (cli.command() == "save") bench_save(cli);
+    if (cli.command() == "load") bench_load(cli);
+    return 0;
+  });
 }

@@ -354,7 +354,7 @@ struct Frame {
 
 }  // namespace
 
-TableGenSummary generate_nuscenes_tables(const TableGenOptions& o) {
+TableGenSummary generate_nuscenes_tables(const TableGenSettings& o) {
   if (!(o.scale > 0.0)) throw std::invalid_argument("nuscenes_table_gen: scale must be > 0");
   if (o.dir.empty()) throw std::invalid_argument("nuscenes_table_gen: dir is empty");
   const std::filesystem::path out_dir = std::filesystem::path(o.dir) / o.version;

@@ -10,7 +10,7 @@
 
 namespace flexmap::bench {
 
-struct TableGenOptions {
+struct TableGenSettings {
   std::string dir;  // output: <dir>/<version>/*.json (folders are created)
   std::string version = "v1.0-trainval";
   double scale = 1.0;  // 1.0 = the real counts; other scales multiply them (>= 1 scene)
@@ -23,6 +23,6 @@ struct TableGenSummary {
 };
 
 // Writes the tables; throws std::runtime_error when a file cannot be written.
-TableGenSummary generate_nuscenes_tables(const TableGenOptions& o);
+TableGenSummary generate_nuscenes_tables(const TableGenSettings& o);
 
 }  // namespace flexmap::bench

@@ -1,7 +1,9 @@
 #pragma once
 // The command line shared by every app: --help, --config FILE, --set KEY=VALUE (repeatable),
-// --work-dir DIR, --check-config, plus options an app declares for itself. `--opt value` and
-// `--opt=value` are both accepted. Errors are flexmap::Error of kind kUsage (exit code 2).
+// --work-dir DIR, --check-config, plus options an app declares for itself, and for a program of
+// several commands (`bench_av2 log ...`) the command first. `--opt value` and `--opt=value` are both
+// accepted. Errors are flexmap::Error of kind kUsage (exit code 2): an unknown option or command,
+// a missing value, a value that is not what the option takes.
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -17,11 +19,17 @@ struct OptionSpec {
   bool repeatable = false;
 };
 
+struct CommandSpec {
+  std::string name;  // "log"
+  std::string help;
+};
+
 struct AppSpec {
-  std::string name;                 // "flexmap_train"
-  std::string summary;              // one sentence for --help
-  bool uses_config = true;          // false: --config/--set/--work-dir/--check-config are not offered
-  std::vector<OptionSpec> options;  // app-specific
+  std::string name;                        // "flexmap_train"
+  std::string summary;                     // one sentence for --help
+  bool uses_config = true;                 // false: --config/--set/--work-dir/--check-config are not offered
+  std::vector<OptionSpec> options;         // app-specific
+  std::vector<CommandSpec> commands = {};  // non-empty: the first argument is one of them (CommandLine::command)
 };
 
 class CommandLine {
@@ -42,10 +50,19 @@ class CommandLine {
   std::optional<std::vector<std::string>> list(const std::string& name) const;
   // The same for a single positive integer.
   std::optional<int64_t> positive(const std::string& name) const;
+  // A single integer >= 0 ("--threads 0"), or nullopt when not given.
+  std::optional<int64_t> non_negative(const std::string& name) const;
+  // Finite numbers, comma separated ("25,1", "0.5"), or nullopt when not given; anything else is a
+  // usage error "--<name>: expected numbers, got '<item>'".
+  std::optional<std::vector<double>> number_list(const std::string& name) const;
+  // A single finite number ("--scale 0.5", "1e-3"), or nullopt when not given.
+  std::optional<double> number(const std::string& name) const;
   // Every value of a repeatable option, in order.
   std::vector<std::string> values(const std::string& name) const;
   bool flag(const std::string& name) const { return values_.count(name) > 0; }
 
+  // The command (AppSpec::commands), "" for an app without commands.
+  const std::string& command() const { return command_; }
   const std::string& config_file() const { return config_; }
   const std::vector<std::string>& overrides() const { return overrides_; }
   std::optional<std::string> work_dir() const { return value("work-dir"); }
@@ -53,6 +70,7 @@ class CommandLine {
 
  private:
   bool help_ = false;
+  std::string command_;
   std::string config_;
   std::vector<std::string> overrides_;
   std::map<std::string, std::vector<std::string>> values_;

@@ -18,22 +18,20 @@
 
 #include <initializer_list>
 #include <string>
+#include <vector>
+
+#include "flexmap/core/text.h"
 
 namespace flexmap {
-
-// "a, b, c": the choices of an enumerated option, for messages.
-inline std::string join_choices(std::initializer_list<const char*> choices) {
-  std::string out;
-  for (const char* c : choices) out += (out.empty() ? "" : ", ") + std::string(c);
-  return out;
-}
 
 // Inside `visit`: an enumerated string option must be one of `choices`; the error lists them.
 template <class V>
 void check_choice(V& v, const char* key, const std::string& value, std::initializer_list<const char*> choices) {
   bool ok = false;
   for (const char* c : choices) ok = ok || value == c;
-  v.check(ok, key, "must be one of " + join_choices(choices) + " (got '" + value + "')");
+  v.check(
+      ok, key,
+      "must be one of " + join(std::vector<std::string>(choices.begin(), choices.end())) + " (got '" + value + "')");
 }
 
 }  // namespace flexmap

@@ -10,7 +10,7 @@
 
 namespace flexmap {
 
-void init_logging(const LogOptions& options) {
+void init_logging(const LogSettings& options) {
   std::vector<spdlog::sink_ptr> sinks;
   auto console = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
   console->set_pattern(options.tag.empty() ? std::string("%^[%H:%M:%S %l]%$ %v")

@@ -7,7 +7,7 @@
 
 namespace flexmap {
 
-struct LogOptions {
+struct LogSettings {
   std::string app_name = "flexmap";
   std::string level = "info";  // trace | debug | info | warn | error
   std::string log_file;        // "" = console only
@@ -15,7 +15,7 @@ struct LogOptions {
 };
 
 // Installs the default logger. Safe to call again (e.g. once the work dir is known).
-void init_logging(const LogOptions& options);
+void init_logging(const LogSettings& options);
 
 // Flushes and drops the file sink (before an app exits).
 void shutdown_logging();

@@ -28,6 +28,11 @@ double resident_mib() { return status_mib("VmRSS:"); }
 
 double peak_resident_mib() { return status_mib("VmHWM:"); }
 
+double peak_resident_gib() {
+  const double mib = peak_resident_mib();
+  return mib < 0 ? -1 : mib / 1024.0;
+}
+
 bool reset_peak_resident() {
   std::ofstream out("/proc/self/clear_refs");
   out << "5";

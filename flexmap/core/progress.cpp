@@ -37,9 +37,9 @@ std::string format_duration(double seconds) {
   return buf;
 }
 
-Progress::Progress(std::string label, int64_t total, ProgressOptions options)
+Progress::Progress(std::string label, int64_t total, ProgressSettings options)
     : label_(std::move(label)), total_(total), options_(std::move(options)), clock_(steady_seconds) {
-  using Mode = ProgressOptions::Mode;
+  using Mode = ProgressSettings::Mode;
   bar_mode_ = options_.mode == Mode::kBar || (options_.mode == Mode::kAuto && ::isatty(STDERR_FILENO) == 1);
   start_ = last_emit_ = clock_();
   sink_ = [](const std::string& line, bool is_bar) {

@@ -11,7 +11,7 @@
 
 namespace flexmap {
 
-struct ProgressOptions {
+struct ProgressSettings {
   enum class Mode { kAuto, kBar, kLines };
   Mode mode = Mode::kAuto;         // kAuto: kBar on a TTY, kLines otherwise
   double log_interval_s = 10.0;    // kLines: seconds between lines
@@ -25,7 +25,7 @@ class Progress {
   using Clock = std::function<double()>;                              // seconds, monotonic
   using Sink = std::function<void(const std::string&, bool is_bar)>;  // one rendered line
 
-  Progress(std::string label, int64_t total, ProgressOptions options = {});
+  Progress(std::string label, int64_t total, ProgressSettings options = {});
   ~Progress();
   Progress(const Progress&) = delete;
   Progress& operator=(const Progress&) = delete;
@@ -51,7 +51,7 @@ class Progress {
 
   std::string label_;
   int64_t total_;
-  ProgressOptions options_;
+  ProgressSettings options_;
   Clock clock_;
   Sink sink_;
   bool bar_mode_ = false;

@@ -10,6 +10,7 @@ flexmap_area(data
     image_loader.cpp
     gt_cache.cpp
     gt_cache_build.cpp
+    cached_gt_dataset.cpp
   DEPS
     flexmap_geometry flexmap_io flexmap_core opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json
 )

@@ -8,7 +8,7 @@
 
 namespace flexmap::data {
 
-DynamicBatchSampler::DynamicBatchSampler(const CameraConfigMap& configs, const SamplerOptions& o, SceneLayout scenes)
+DynamicBatchSampler::DynamicBatchSampler(const CameraConfigMap& configs, const SamplerSettings& o, SceneLayout scenes)
     : options_(o), scenes_(std::move(scenes)) {
   if (scenes_.size() < 1) throw config_error("", "data", "the training set is empty");
   for (const auto& kv : o.config_weights) {

@@ -26,7 +26,7 @@ struct BatchPlan {
   int64_t frames_per_sequence() const { return num_views() * num_frames; }  // S
 };
 
-struct SamplerOptions {
+struct SamplerSettings {
   std::vector<std::string> camera_configs;       // names in `configs`
   std::map<std::string, double> config_weights;  // by configuration name; one not listed weighs 1
   std::vector<int64_t> num_frames;               // choices of T
@@ -45,7 +45,7 @@ class DynamicBatchSampler {
   // Draws from the samples of `scenes` that have a full T-frame sequence (SceneLayout::has_context);
   // a T longer than every scene is never drawn. Throws flexmap::Error (config) for an unknown
   // configuration name or when no (configuration, T) pair fits frames_per_batch.
-  DynamicBatchSampler(const CameraConfigMap& configs, const SamplerOptions& options, SceneLayout scenes);
+  DynamicBatchSampler(const CameraConfigMap& configs, const SamplerSettings& options, SceneLayout scenes);
 
   BatchPlan plan(int64_t step) const;
 
@@ -63,7 +63,7 @@ class DynamicBatchSampler {
  private:
   std::vector<Choice> choices_;
   std::vector<double> cumulative_;  // running sums of the choices' weights; empty when all are equal
-  SamplerOptions options_;
+  SamplerSettings options_;
   SceneLayout scenes_;
 };
 

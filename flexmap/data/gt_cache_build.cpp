@@ -14,7 +14,7 @@ namespace flexmap::data {
 
 GtCache build_gt_cache(int64_t num_samples, const std::vector<std::vector<int64_t>>& groups, const OpenGroup& open,
                        int threads, bool show_progress, const std::string& label) {
-  ProgressOptions po;
+  ProgressSettings po;
   po.unit = "samples";
   Progress progress(label, num_samples, po);
   if (!show_progress) progress.set_sink([](const std::string&, bool) {});

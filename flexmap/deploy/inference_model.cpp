@@ -52,7 +52,7 @@ InferenceModel InferenceModel::open(const std::string& path, const model::ModelO
   try {
     m.eager_ = model::FlexMap(model_options);
     m.eager_->to(device);
-    io::LoadOptions lo;
+    io::LoadSettings lo;
     lo.strict = true;
     io::load_state_dict(*m.eager_, training::model_file(path), lo);
     m.eager_->eval();

@@ -89,7 +89,7 @@ std::vector<std::string> without_nproc(int argc, char** argv) {
   return out;
 }
 
-int launch_local(const LaunchOptions& options, const std::vector<std::string>& args) {
+int launch_local(const LaunchSettings& options, const std::vector<std::string>& args) {
   if (std::getenv("RANK") != nullptr || std::getenv("WORLD_SIZE") != nullptr) {
     throw usage_error("--nproc inside a launched run (RANK / WORLD_SIZE are set): use one launcher");
   }

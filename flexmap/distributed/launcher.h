@@ -24,7 +24,7 @@ std::optional<int> find_nproc(int argc, char** argv);
 // The arguments without --nproc and its value.
 std::vector<std::string> without_nproc(int argc, char** argv);
 
-struct LaunchOptions {
+struct LaunchSettings {
   int nproc = 1;
   double grace_s = 30;  // SIGTERM -> SIGKILL for the remaining ranks after a failure
   std::string program;  // "" = /proc/self/exe
@@ -33,6 +33,6 @@ struct LaunchOptions {
 // Starts the ranks with `args` (args[0] is the name shown) and waits for them; returns the exit
 // code described above. Throws flexmap::Error (usage) when already inside a launched run (RANK
 // set), (runtime) when the store or a process cannot be started.
-int launch_local(const LaunchOptions& options, const std::vector<std::string>& args);
+int launch_local(const LaunchSettings& options, const std::vector<std::string>& args);
 
 }  // namespace flexmap::dist

@@ -118,7 +118,7 @@ class PredictionMatcher final : public FrameConsumer {
     // Progress only for runs long enough to need it (a few thousand frames take about a second).
     if (num_evaluated_ >= 4096) {
       progress_.emplace("eval", static_cast<int64_t>(num_evaluated_),
-                        ProgressOptions{ProgressOptions::Mode::kAuto, 10.0, 0.1, 30, "frames"});
+                        ProgressSettings{ProgressSettings::Mode::kAuto, 10.0, 0.1, 30, "frames"});
     }
   }
 
@@ -382,7 +382,7 @@ EvalResult evaluate(const ResultFile& gt, const ResultFile& pred, const std::vec
 }
 
 EvalResult evaluate_file(const ResultFile& gt, const std::string& predictions, const std::vector<NamedConfig>& configs,
-                         const EvalOptions& options, const std::vector<double>& bev_range, const ReadOptions& read,
+                         const EvalOptions& options, const std::vector<double>& bev_range, const ReadSettings& read,
                          ResultFile* kept, const std::unordered_set<std::string>* kept_frames) {
   PredictionMatcher matcher(gt, configs, options, bev_range);
   static const std::unordered_set<std::string> kNoFrames;

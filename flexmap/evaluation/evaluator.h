@@ -113,8 +113,8 @@ EvalResult evaluate(const ResultFile& ground_truth, const ResultFile& prediction
 // of evaluate().
 EvalResult evaluate_file(const ResultFile& ground_truth, const std::string& predictions,
                          const std::vector<NamedConfig>& configs, const EvalOptions& options,
-                         const std::vector<double>& bev_range, const ReadOptions& read = {}, ResultFile* kept = nullptr,
-                         const std::unordered_set<std::string>* kept_frames = nullptr);
+                         const std::vector<double>& bev_range, const ReadSettings& read = {},
+                         ResultFile* kept = nullptr, const std::unordered_set<std::string>* kept_frames = nullptr);
 
 // The mIoU settings of the options (canvas, miou_range, line_width, score_threshold, classes).
 MiouSettings miou_settings(const EvalOptions& options);

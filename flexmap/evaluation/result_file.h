@@ -60,18 +60,18 @@ struct ResultFile {
 // truth must not carry one; (sample, view) unique; a key given twice in an object is an error.
 // Every problem is an input error naming the source and the place (frames[i] (sample/view):
 // elements[j].points[k][1]); malformed JSON names the line and column. The text is streamed in
-// blocks: the frames are cut into chunks and parsed on ReadOptions::num_threads threads,
+// blocks: the frames are cut into chunks and parsed on ReadSettings::num_threads threads,
 // straight into the ResultFile, without a DOM; problems are reported in file order.
-struct ReadOptions {
+struct ReadSettings {
   int num_threads = 0;                   // frame-parsing threads; 0: one per core
   size_t block_bytes = size_t{8} << 20;  // read block = chunk of frames handed to a thread
   // One frame's text at most (io::json::kMaxValueBytes): a longer one is refused at its offset.
   size_t max_frame_bytes = size_t{256} << 20;
 };
-ResultFile read_result_file(const std::string& path, FileKind kind, const ReadOptions& options = {});
+ResultFile read_result_file(const std::string& path, FileKind kind, const ReadSettings& options = {});
 // Only the meta object (the frames are not parsed; with "frames" before "meta" they are skipped by
 // the structural scan): what kind of file it is before streaming it.
-ResultMeta read_result_meta(const std::string& path, FileKind kind, const ReadOptions& options = {});
+ResultMeta read_result_meta(const std::string& path, FileKind kind, const ReadSettings& options = {});
 
 // Streaming: the frames are handed to a consumer as they are parsed and not kept, so memory is a
 // few blocks. begin() runs once on the calling thread before the first frame; frame() runs on the
@@ -87,11 +87,11 @@ class FrameConsumer {
 };
 // Returns the meta object.
 ResultMeta stream_result_file(const std::string& path, FileKind kind, FrameConsumer& consumer,
-                              const ReadOptions& options = {});
+                              const ReadSettings& options = {});
 
 // The same from text in memory; `source` prefixes errors.
 ResultFile parse_result_text(std::string_view text, FileKind kind, const std::string& source,
-                             const ReadOptions& options = {});
+                             const ReadSettings& options = {});
 // The same from a JSON value (its dump() is parsed; for tests and small files).
 ResultFile parse_result_file(const nlohmann::json& json, FileKind kind, const std::string& source);
 

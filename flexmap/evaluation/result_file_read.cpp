@@ -14,7 +14,7 @@
 
 namespace flexmap::evaluation {
 
-static_assert(ReadOptions{}.max_frame_bytes == io::json::kMaxValueBytes);
+static_assert(ReadSettings{}.max_frame_bytes == io::json::kMaxValueBytes);
 
 namespace {
 
@@ -223,13 +223,13 @@ std::string frame_key(const std::string& sample, const std::string& view) {
   return view.empty() ? sample : sample + "/" + view;
 }
 
-ResultFile read_result_file(const std::string& path, FileKind kind, const ReadOptions& options) {
+ResultFile read_result_file(const std::string& path, FileKind kind, const ReadSettings& options) {
   return DocumentReader(io::json::Stream::open_file(path, options.block_bytes, options.max_frame_bytes), kind, path,
                         threading::resolve_threads(options.num_threads))
       .read();
 }
 
-ResultMeta read_result_meta(const std::string& path, FileKind kind, const ReadOptions& options) {
+ResultMeta read_result_meta(const std::string& path, FileKind kind, const ReadSettings& options) {
   return DocumentReader(io::json::Stream::open_file(path, options.block_bytes, options.max_frame_bytes), kind, path, 1,
                         nullptr, true)
       .read()
@@ -237,7 +237,7 @@ ResultMeta read_result_meta(const std::string& path, FileKind kind, const ReadOp
 }
 
 ResultMeta stream_result_file(const std::string& path, FileKind kind, FrameConsumer& consumer,
-                              const ReadOptions& options) {
+                              const ReadSettings& options) {
   return DocumentReader(io::json::Stream::open_file(path, options.block_bytes, options.max_frame_bytes), kind, path,
                         threading::resolve_threads(options.num_threads), &consumer)
       .read()
@@ -245,7 +245,7 @@ ResultMeta stream_result_file(const std::string& path, FileKind kind, FrameConsu
 }
 
 ResultFile parse_result_text(std::string_view text, FileKind kind, const std::string& source,
-                             const ReadOptions& options) {
+                             const ReadSettings& options) {
   return DocumentReader(io::json::Stream::from_text(text, options.block_bytes, options.max_frame_bytes), kind, source,
                         threading::resolve_threads(options.num_threads))
       .read();
@@ -253,7 +253,7 @@ ResultFile parse_result_text(std::string_view text, FileKind kind, const std::st
 
 ResultFile parse_result_file(const nlohmann::json& json, FileKind kind, const std::string& source) {
   const std::string text = json.dump();
-  ReadOptions options;
+  ReadSettings options;
   options.num_threads = 1;
   return parse_result_text(text, kind, source, options);
 }

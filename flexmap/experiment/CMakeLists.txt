@@ -7,6 +7,7 @@ flexmap_area(experiment TORCH
     distributed_setup.cpp
     env_info.cpp
     export_settings.cpp
+    benchmark_presets.cpp
   DEPS
     flexmap_core flexmap_distributed flexmap_data_registry flexmap_deploy opencv_core GEOS::geos_c spdlog::spdlog
 )

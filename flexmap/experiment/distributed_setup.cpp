@@ -26,7 +26,7 @@ std::optional<int> launch_if_requested(const std::string& app, int argc, char** 
   try {
     const auto n = dist::find_nproc(argc, argv);
     if (!n) return std::nullopt;
-    dist::LaunchOptions lo;
+    dist::LaunchSettings lo;
     lo.nproc = *n;
     return dist::launch_local(lo, dist::without_nproc(argc, argv));
   } catch (const Error& e) {

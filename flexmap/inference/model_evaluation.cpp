@@ -13,8 +13,8 @@
 
 namespace flexmap::inference {
 
-ModelEvalOptions model_eval_options(const evaluation::EvalOptions& eval, std::vector<std::string> configs) {
-  ModelEvalOptions eo;
+ModelEvalSettings model_eval_options(const evaluation::EvalOptions& eval, std::vector<std::string> configs) {
+  ModelEvalSettings eo;
   eo.configs = std::move(configs);
   eo.num_frames = eval.num_frames();
   eo.sample_stride = eval.sample_stride();
@@ -41,7 +41,7 @@ void gather_frames(evaluation::ResultFile& file, dist::Communicator& comm, const
 }  // namespace
 
 evaluation::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& data_options,
-                                      const evaluation::EvalOptions& eval_options, const ModelEvalOptions& eo,
+                                      const evaluation::EvalOptions& eval_options, const ModelEvalSettings& eo,
                                       const std::string& dir, dist::Communicator& comm) {
   if (eval_options.bf16() && !model->parameters().front().is_cuda())
     throw config_error("", "eval.bf16", "bf16 autocast needs a CUDA device (the model is on the CPU)");
@@ -55,7 +55,7 @@ evaluation::EvalResult evaluate_model(model::FlexMap& model, const data::DataOpt
   model->set_bf16(eval_options.bf16(), false);
   const auto dataset_ptr = data::make_dataset(data_options, data::Split::kVal);
   const data::Dataset& dataset = *dataset_ptr;
-  PredictOptions po;
+  PredictSettings po;
   po.top_k = eval_options.top_k();
   po.num_frames = eo.num_frames;
   po.sample_stride = eo.sample_stride;

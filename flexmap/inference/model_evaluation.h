@@ -22,7 +22,7 @@
 
 namespace flexmap::inference {
 
-struct ModelEvalOptions {
+struct ModelEvalSettings {
   std::vector<std::string> configs;     // camera configuration names (data.camera_configs)
   int64_t num_frames = 1;               // T of the temporal context
   int64_t sample_stride = 1;            // validation samples 0, k, 2k, ...
@@ -31,12 +31,12 @@ struct ModelEvalOptions {
 };
 
 // configs, num_frames, sample_stride and num_samples from the `eval` options.
-ModelEvalOptions model_eval_options(const evaluation::EvalOptions& eval, std::vector<std::string> configs);
+ModelEvalSettings model_eval_options(const evaluation::EvalOptions& eval, std::vector<std::string> configs);
 
 // The validation split of `data` (data::make_dataset), scored with `eval`. Each rank of `comm`
 // predicts its shard of the samples; rank 0 gathers them, scores and writes the reports into `dir`.
 evaluation::EvalResult evaluate_model(model::FlexMap& model, const data::DataOptions& data_options,
-                                      const evaluation::EvalOptions& eval_options, const ModelEvalOptions& eo,
+                                      const evaluation::EvalOptions& eval_options, const ModelEvalSettings& eo,
                                       const std::string& dir, dist::Communicator& comm);
 
 }  // namespace flexmap::inference

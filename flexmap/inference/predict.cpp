@@ -60,7 +60,7 @@ std::vector<evaluation::ResultElement> decode_view(const torch::Tensor& logits, 
                        0);
 }
 
-std::vector<int64_t> predicted_indices(int64_t dataset_size, const PredictOptions& options) {
+std::vector<int64_t> predicted_indices(int64_t dataset_size, const PredictSettings& options) {
   if (options.sample_stride < 1) {
     throw config_error("", "eval.sample_stride", "must be >= 1, got " + std::to_string(options.sample_stride));
   }
@@ -73,7 +73,7 @@ std::vector<int64_t> predicted_indices(int64_t dataset_size, const PredictOption
 }
 
 PredictionSet predict_dataset(model::FlexMap& model, const data::Dataset& dataset,
-                              const std::vector<std::string>& cameras, const PredictOptions& options) {
+                              const std::vector<std::string>& cameras, const PredictSettings& options) {
   if (cameras.empty()) throw config_error("", "eval.camera_configs", "a camera configuration lists no camera");
   const auto& gt_options = dataset.options().gt();
   const auto& bev = gt_options.bev_range();
@@ -94,7 +94,7 @@ PredictionSet predict_dataset(model::FlexMap& model, const data::Dataset& datase
   const auto& size = dataset.image_size();
   model->eval();
   torch::NoGradGuard no_grad;
-  Progress progress("predict", static_cast<int64_t>(indices.size()), ProgressOptions{});
+  Progress progress("predict", static_cast<int64_t>(indices.size()), ProgressSettings{});
   for (const int64_t index : indices) {
     const auto sequence = dataset.sequence(index, options.num_frames);  // shorter at a scene's start
     const int64_t t = static_cast<int64_t>(sequence.size());

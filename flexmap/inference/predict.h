@@ -18,7 +18,7 @@
 
 namespace flexmap::inference {
 
-struct PredictOptions {
+struct PredictSettings {
   int64_t top_k = 50;         // predictions per view
   int64_t num_frames = 1;     // T: the latest frame plus T-1 preceding ones
   int64_t sample_stride = 1;  // samples 0, k, 2k, ... of the split
@@ -54,9 +54,9 @@ std::vector<evaluation::ResultElement> decode_view(const torch::Tensor& logits, 
                                                    int64_t top_k, const std::vector<double>& bev_range);
 
 // The split indices scored: 0, k, 2k, ... below dataset_size, at most num_samples (> 0) of them.
-std::vector<int64_t> predicted_indices(int64_t dataset_size, const PredictOptions& options);
+std::vector<int64_t> predicted_indices(int64_t dataset_size, const PredictSettings& options);
 
 PredictionSet predict_dataset(model::FlexMap& model, const data::Dataset& dataset,
-                              const std::vector<std::string>& cameras, const PredictOptions& options);
+                              const std::vector<std::string>& cameras, const PredictSettings& options);
 
 }  // namespace flexmap::inference

@@ -78,7 +78,7 @@ std::string LoadReport::describe() const {
   return text;
 }
 
-LoadReport load_state_dict(torch::nn::Module& module, const std::string& path, const LoadOptions& options) {
+LoadReport load_state_dict(torch::nn::Module& module, const std::string& path, const LoadSettings& options) {
   auto reader = open_state_dict(path);
   const auto& infos = reader->tensors();
 

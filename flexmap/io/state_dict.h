@@ -49,7 +49,7 @@ NamedTensors read_state_dict(const std::string& path);
 // Python's torch.load reads. Tensors are written from their own memory (CPU, any layout).
 void save_state_dict(const std::string& path, const NamedTensors& tensors);
 
-struct LoadOptions {
+struct LoadSettings {
   std::string prefix;  // file keys "<prefix><module key>" map onto the module; others are ignored
   bool strict = true;  // strict: any missing/unexpected/mismatched key throws before loading
 };
@@ -69,7 +69,7 @@ struct LoadReport {
 // fp32/fp16/bf16 to each parameter's dtype, keeping its device and requires_grad). Strict mode
 // throws flexmap::Error (kInput) listing every missing, unexpected and shape-mismatched key;
 // non-strict mode logs them and loads what matches.
-LoadReport load_state_dict(torch::nn::Module& module, const std::string& path, const LoadOptions& options);
+LoadReport load_state_dict(torch::nn::Module& module, const std::string& path, const LoadSettings& options);
 
 // Element size of the stored dtypes this project reads and writes.
 int64_t dtype_size(torch::Dtype dtype);

@@ -23,7 +23,7 @@ namespace {
 
 // The batch of `step` for this rank.
 TrainBatch rank_batch(const data::Dataset& dataset, const data::DynamicBatchSampler& sampler, int64_t step,
-                      const LoaderOptions& options) {
+                      const LoaderSettings& options) {
   const auto plan = sampler.plan(step);
   auto batch = build_batch(dataset, rank_share(plan, options.rank, options.world_size), options);
   batch.step_sequences = static_cast<int64_t>(plan.samples.size());
@@ -32,7 +32,7 @@ TrainBatch rank_batch(const data::Dataset& dataset, const data::DynamicBatchSamp
 
 }  // namespace
 
-TrainBatch build_batch(const data::Dataset& dataset, const data::BatchPlan& plan, const LoaderOptions& options) {
+TrainBatch build_batch(const data::Dataset& dataset, const data::BatchPlan& plan, const LoaderSettings& options) {
   const auto start = std::chrono::steady_clock::now();
   const int64_t b = static_cast<int64_t>(plan.samples.size()), v = plan.num_views(), t = plan.num_frames;
   const int64_t s = v * t;
@@ -85,7 +85,7 @@ TrainBatch build_batch(const data::Dataset& dataset, const data::BatchPlan& plan
 }
 
 BatchLoader::BatchLoader(std::shared_ptr<const data::Dataset> dataset, data::DynamicBatchSampler sampler,
-                         const LoaderOptions& options, int64_t first_step)
+                         const LoaderSettings& options, int64_t first_step)
     : dataset_(std::move(dataset)),
       sampler_(std::move(sampler)),
       options_(options),

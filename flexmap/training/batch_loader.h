@@ -28,13 +28,13 @@ struct TrainBatch {
   torch::Tensor images;                // [B, S, 3, H, W] float in [0, 1]
   torch::Tensor stream_ids, time_ids;  // [S] int64
   std::vector<ViewTargets> targets;    // B*S, index b*S + s
-  torch::Tensor pv_seg;                // [B, S, K, H', W'] {0, 1}; undefined unless LoaderOptions.pv_seg_size
+  torch::Tensor pv_seg;                // [B, S, K, H', W'] {0, 1}; undefined unless LoaderSettings.pv_seg_size
   std::vector<std::string> contexts;   // B*S "<sample token>/<camera>"
   std::vector<std::string> tokens;     // B*S sample tokens
   double load_seconds = 0;             // worker time spent on this batch
 };
 
-struct LoaderOptions {
+struct LoaderSettings {
   int64_t num_workers = 1;  // 0 = build batches in next() on the calling thread
   int64_t prefetch = 2;     // batches built ahead per worker
   int64_t num_points = 20;  // P
@@ -53,12 +53,12 @@ data::BatchPlan rank_share(const data::BatchPlan& plan, int rank, int world_size
 
 // One batch of `plan` (used by the loader and by tests). Throws flexmap::Error when a planned
 // sample has fewer than T-1 predecessors in its scene.
-TrainBatch build_batch(const data::Dataset& dataset, const data::BatchPlan& plan, const LoaderOptions& options);
+TrainBatch build_batch(const data::Dataset& dataset, const data::BatchPlan& plan, const LoaderSettings& options);
 
 class BatchLoader {
  public:
   BatchLoader(std::shared_ptr<const data::Dataset> dataset, data::DynamicBatchSampler sampler,
-              const LoaderOptions& options, int64_t first_step);
+              const LoaderSettings& options, int64_t first_step);
   ~BatchLoader();
   BatchLoader(const BatchLoader&) = delete;
   BatchLoader& operator=(const BatchLoader&) = delete;
@@ -75,7 +75,7 @@ class BatchLoader {
 
   std::shared_ptr<const data::Dataset> dataset_;
   data::DynamicBatchSampler sampler_;
-  LoaderOptions options_;
+  LoaderSettings options_;
   std::mutex mutex_;
   std::condition_variable ready_cv_, space_cv_;
   std::map<int64_t, Result> ready_;

@@ -103,7 +103,7 @@ TrainerState resume_checkpoint(const std::string& folder, torch::nn::Module& mod
   } catch (const nlohmann::json::exception& e) {
     throw input_error((dir / "state.json").string(), std::string("malformed checkpoint state: ") + e.what());
   }
-  io::LoadOptions lo;
+  io::LoadSettings lo;
   lo.strict = true;
   io::load_state_dict(model, (dir / "model.pt").string(), lo);
   const std::string opt_path = (dir / "optimizer.pt").string();
@@ -131,7 +131,7 @@ std::string model_file(const std::string& path) {
 io::LoadReport load_weights(const std::string& path, torch::nn::Module& model) {
   const std::string file = model_file(path);
   // Shape mismatches are errors; missing / unexpected keys are reported.
-  io::LoadOptions lo;
+  io::LoadSettings lo;
   lo.strict = false;
   auto report = io::load_state_dict(model, file, lo);
   if (!report.mismatched.empty()) throw input_error(file, "shape mismatch:\n" + report.describe());

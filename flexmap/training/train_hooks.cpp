@@ -27,7 +27,7 @@ void LrScheduleHook::load_state(const HookState& state) {
 
 void LoggingHook::before_train(Trainer& trainer, int64_t last_step) {
   last_step_ = last_step;
-  ProgressOptions po;
+  ProgressSettings po;
   po.unit = "step";
   progress_ = std::make_unique<Progress>("train", last_step, po);
   progress_->set_done(trainer.step());

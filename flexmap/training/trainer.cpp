@@ -174,7 +174,7 @@ StepRecord Trainer::run_step(const TrainBatch& batch) {
   }
   if (device_.is_cuda()) torch::cuda::synchronize(device_.index());  // the step's kernels, not their launch
   r.step_s = since(start);
-  r.peak_rss_gib = peak_resident_mib() / 1024.0;
+  r.peak_rss_gib = peak_resident_gib();
   return r;
 }
 
@@ -221,7 +221,7 @@ std::string Trainer::run(int64_t until_step) {
   const auto& to = options_.train;
   const int64_t last = until_step > 0 ? std::min(until_step, to.max_iters()) : to.max_iters();
   if (step_ >= last) return latest_checkpoint(checkpoints_dir()).value_or("");
-  data::SamplerOptions so;
+  data::SamplerSettings so;
   so.camera_configs = to.camera_configs();
   so.config_weights = to.camera_config_weights();
   so.num_frames = to.num_frames();

@@ -46,8 +46,8 @@ StepLoss training_loss(const model::FlexMapOutput& out, const TrainBatch& batch,
   return r;
 }
 
-LoaderOptions loader_options(const TrainerOptions& options, const model::FlexMapImpl& model) {
-  LoaderOptions lo;
+LoaderSettings loader_options(const TrainerOptions& options, const model::FlexMapImpl& model) {
+  LoaderSettings lo;
   lo.num_points = options.data.gt().num_points();
   lo.bev_range = options.data.gt().bev_range();
   if (options.train.loss().pv_seg_weight() > 0) {

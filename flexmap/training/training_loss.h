@@ -39,6 +39,6 @@ StepLoss training_loss(const model::FlexMapOutput& out, const TrainBatch& batch,
                        const StepCounts* step_counts = nullptr);
 
 // num_workers is left at its default: the caller sets it.
-LoaderOptions loader_options(const TrainerOptions& options, const model::FlexMapImpl& model);
+LoaderSettings loader_options(const TrainerOptions& options, const model::FlexMapImpl& model);
 
 }  // namespace flexmap::training

@@ -86,3 +86,41 @@ TEST_CASE("lists of names split at commas, empty items left out", "[core][cli]")
   CHECK(parse(",front,,back,").list("vis") == std::optional<std::vector<std::string>>({"front", "back"}));
   CHECK_FALSE(CommandLine::parse(kSpec, {"--config", "c.yaml"}).list("vis"));
 }
+
+TEST_CASE("integers >= 0 and numbers parse or are usage errors naming the option", "[core][cli]") {
+  auto parse = [](const std::string& vis) { return CommandLine::parse(kSpec, {"--config", "c.yaml", "--vis", vis}); };
+  CHECK(parse("0").non_negative("vis") == std::optional<int64_t>(0));
+  CHECK(parse("12").non_negative("vis") == std::optional<int64_t>(12));
+  CHECK(parse("2.5").number("vis") == std::optional<double>(2.5));
+  CHECK(parse("-1e-3").number("vis") == std::optional<double>(-1e-3));
+  CHECK_FALSE(CommandLine::parse(kSpec, {"--config", "c.yaml"}).number("vis"));
+  for (const std::string bad : {"-1", "1.5", "3x", ""}) {
+    INFO(bad);
+    if (bad.empty()) continue;  // an empty value is already refused by parse
+    CHECK_THROWS_WITH(parse(bad).non_negative("vis"), "--vis: expected an integer >= 0, got '" + bad + "'");
+  }
+  for (const std::string bad : {"nan", "inf", "1.5.2", "x", "1,,2"}) {
+    INFO(bad);
+    CHECK_THROWS_WITH(parse(bad).number_list("vis"), Catch::StartsWith("--vis: expected numbers, got '"));
+  }
+  CHECK(parse("25,1.5").number_list("vis") == std::optional<std::vector<double>>({25.0, 1.5}));
+  CHECK_THROWS_WITH(parse("25,1").number("vis"), "--vis: expected one number, got '25,1'");
+}
+
+TEST_CASE("a program of several commands takes the command first", "[core][cli]") {
+  const AppSpec bench{"bench_av2",
+                      "Bench.",
+                      false,
+                      {{"threads", "N", "threads", false}},
+                      {{"log", "one log"}, {"arrow", "feather reads"}}};
+  const auto cli = CommandLine::parse(bench, {"arrow", "--threads", "2"});
+  CHECK(cli.command() == "arrow");
+  CHECK(cli.positive("threads") == std::optional<int64_t>(2));
+  CHECK(CommandLine::parse(bench, {"--help"}).help_requested());
+  CHECK_THAT(CommandLine::help_text(bench), Catch::Contains("usage: bench_av2 COMMAND [options]") &&
+                                                Catch::Contains("commands:\n  log") && Catch::Contains("--threads N"));
+  CHECK_THROWS_WITH(CommandLine::parse(bench, {}), "missing command (commands: log, arrow; see bench_av2 --help)");
+  CHECK_THROWS_WITH(CommandLine::parse(bench, {"picture"}),
+                    "unknown command 'picture' (commands: log, arrow; see bench_av2 --help)");
+  CHECK_THROWS_WITH(CommandLine::parse(bench, {"log", "arrow"}), Catch::Contains("unexpected argument 'arrow'"));
+}

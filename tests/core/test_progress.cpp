@@ -2,7 +2,7 @@
 #include "support/catch.h"
 
 using flexmap::Progress;
-using flexmap::ProgressOptions;
+using flexmap::ProgressSettings;
 
 namespace {
 
@@ -15,8 +15,8 @@ struct Capture {
 
 TEST_CASE("line mode logs one line per interval with rate and ETA", "[core][progress]") {
   Capture cap;
-  ProgressOptions options;
-  options.mode = ProgressOptions::Mode::kLines;
+  ProgressSettings options;
+  options.mode = ProgressSettings::Mode::kLines;
   options.log_interval_s = 10.0;
   options.unit = "frame";
   Progress p("eval", 10, options);
@@ -37,8 +37,8 @@ TEST_CASE("line mode logs one line per interval with rate and ETA", "[core][prog
 
 TEST_CASE("bar mode draws a bar and ends with a log line", "[core][progress]") {
   Capture cap;
-  ProgressOptions options;
-  options.mode = ProgressOptions::Mode::kBar;
+  ProgressSettings options;
+  options.mode = ProgressSettings::Mode::kBar;
   options.bar_width = 10;
   options.redraw_interval_s = 0.0;
   Progress p("train", 4, options);
@@ -61,8 +61,8 @@ TEST_CASE("bar mode draws a bar and ends with a log line", "[core][progress]") {
 
 TEST_CASE("unknown totals show count and elapsed time", "[core][progress]") {
   Capture cap;
-  ProgressOptions options;
-  options.mode = ProgressOptions::Mode::kLines;
+  ProgressSettings options;
+  options.mode = ProgressSettings::Mode::kLines;
   Progress p("scan", 0, options);
   p.set_clock([&] { return cap.now; });
   p.set_sink([&](const std::string& line, bool) { cap.lines.emplace_back(line, false); });

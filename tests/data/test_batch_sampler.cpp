@@ -10,8 +10,8 @@ using namespace flexmap::data;
 
 namespace {
 
-SamplerOptions mixed(int64_t frames) {
-  SamplerOptions o;
+SamplerSettings mixed(int64_t frames) {
+  SamplerSettings o;
   o.camera_configs = {"front", "back", "front_back", "all6", "four"};
   o.num_frames = {1, 2, 3};
   o.frames_per_batch = frames;
@@ -132,7 +132,7 @@ TEST_CASE("dynamic batches: equal weights keep the unweighted plans, bad weights
 }
 
 TEST_CASE("dynamic batches: the paper's S in 2..24 (min_frames 2) and the distribution of S", "[data][sampler]") {
-  SamplerOptions o;
+  SamplerSettings o;
   o.camera_configs = {"front", "back", "front_back", "all6", "front3", "back3", "sides", "four"};
   o.num_frames = {1, 2, 3, 4};
   o.frames_per_batch = 48;

@@ -45,7 +45,7 @@ TEST_CASE("the --nproc option is found and removed", "[distributed][launcher]") 
 }
 
 TEST_CASE("the launcher runs its ranks with torchrun's variables and fails as a whole", "[distributed][launcher]") {
-  LaunchOptions o;
+  LaunchSettings o;
   o.nproc = 3;
   o.program = "/bin/sh";
   // Every rank checks its variables and exits 0.

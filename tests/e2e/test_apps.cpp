@@ -130,6 +130,38 @@ TEST_CASE("help prints the options and exits 0", "[e2e]") {
   CHECK_THAT(run("flexmap_train", "--help").output, Catch::Contains("--resume"));
 }
 
+TEST_CASE("the benchmarks take the apps' command line: help, unknown options and bad numbers", "[e2e]") {
+  auto bench = [](const std::string& name, const std::string& args) {
+    return run_command(std::string(FLEXMAP_BENCH_DIR) + "/" + name + " " + args);
+  };
+  for (const char* b : {"bench_model", "bench_train", "bench_vggt", "bench_eval", "bench_synthetic", "bench_av2",
+                        "bench_nuscenes", "bench_nuscenes_gen", "bench_dist"}) {
+    INFO(b);
+    const auto help = bench(b, "--help");
+    CHECK(help.code == 0);
+    CHECK_THAT(help.output, Catch::StartsWith(std::string("usage: ") + b));
+    const auto unknown = bench(b, "--bogus 1");
+    CHECK(unknown.code == 2);
+    CHECK_THAT(unknown.output, Catch::Contains(std::string(b) + ": error: "));
+  }
+  // A program of several commands names them; a value that is not a number is a usage error.
+  auto r = bench("bench_av2", "graph");
+  CHECK(r.code == 2);
+  CHECK(r.output ==
+        "bench_av2: error: unknown command 'graph' (commands: log, arrow, picture; see bench_av2 --help)\n");
+  r = bench("bench_model", "--views 1,x");
+  CHECK(r.code == 2);
+  CHECK(r.output == "bench_model: error: --views: expected positive integers, got 'x'\n");
+  r = bench("bench_synthetic", "--texel abc");
+  CHECK(r.code == 2);
+  CHECK(r.output == "bench_synthetic: error: --texel: expected numbers, got 'abc'\n");
+  // The presets' image sizes come from the shipped configs.
+  r = bench("bench_model", "--views 1 --frames 1 --repeats 0 --threads 1");
+  INFO(r.output);
+  CHECK(r.code == 0);
+  CHECK_THAT(r.output, Catch::Contains("image 112x196"));
+}
+
 TEST_CASE("check-config validates and writes the resolved config and log", "[e2e]") {
   const std::string wd = flexmap::testing::temp_dir("app_check");
   const auto r =

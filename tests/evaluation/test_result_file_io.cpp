@@ -67,7 +67,7 @@ std::string previous_writer_text(const ResultFile& file, FileKind kind) {
 
 std::string error_of(const std::string& text, FileKind kind, int threads = 2, size_t block = 512) {
   try {
-    ReadOptions o;
+    ReadSettings o;
     o.num_threads = threads;
     o.block_bytes = block;
     parse_result_text(text, kind, "f.json", o);
@@ -90,7 +90,7 @@ TEST_CASE("result files round-trip bit for bit on any thread count and block siz
     CHECK(text == format_result_file(f, kind));  // parallel and serial formatting agree
     for (const int threads : {1, 2, 3}) {
       for (const size_t block : {size_t{200}, size_t{4096}, size_t{8} << 20}) {
-        ReadOptions o;
+        ReadSettings o;
         o.num_threads = threads;
         o.block_bytes = block;
         std::string why;
@@ -261,14 +261,14 @@ TEST_CASE("malformed text names line and column, problems come in file order", "
              Catch::Contains("points[1][1]: value is not finite"));
 }
 
-TEST_CASE("a frame longer than ReadOptions::max_frame_bytes is refused at its line", "[evaluation][result_file]") {
+TEST_CASE("a frame longer than ReadSettings::max_frame_bytes is refused at its line", "[evaluation][result_file]") {
   ResultFile file = testing::random_file(5, 40, 6, 12, FileKind::kPredictions);
   // Frame 20 gets 400 extra points (about 16 KB of text); the others are 1 to 3 KB.
   auto& elements = file.frames[20].elements;
   if (elements.empty()) elements.emplace_back().score = 0.5;
   for (int k = 0; k < 400; ++k) elements[0].points.emplace_back(0.123456789 * k + 1e-3, -0.987654321 * k - 1e-3);
   const std::string text = format_result_file(file, FileKind::kPredictions);
-  ReadOptions o;
+  ReadSettings o;
   o.block_bytes = 1024;
   CHECK_NOTHROW(parse_result_text(text, FileKind::kPredictions, "f.json", o));
   o.max_frame_bytes = 8192;

@@ -84,7 +84,7 @@ TEST_CASE("mutated result files give clear errors, never a crash", "[evaluation]
     std::mt19937 rng(kind == FileKind::kPredictions ? 2024 : 2025);
     for (int i = 0; i < 2500; ++i) {
       const std::string text = mutate(base, rng);
-      ReadOptions o;
+      ReadSettings o;
       o.num_threads = i % 3 == 0 ? 2 : 1;
       o.block_bytes = i % 2 == 0 ? 256 : (size_t{1} << 20);
       const bool valid_json = nlohmann::json::accept(text);

@@ -134,7 +134,7 @@ TEST_CASE("predictions streamed from a file give the metrics of the in-memory ev
     for (const int threads : {1, 2, 3}) {
       for (const size_t block : {size_t{512}, size_t{8} << 20}) {
         INFO("mIoU " << miou << ", threads " << threads << ", block " << block);
-        ReadOptions ro;
+        ReadSettings ro;
         ro.num_threads = threads;
         ro.block_bytes = block;
         check_same_metrics(expected,
@@ -188,7 +188,7 @@ TEST_CASE("streamed evaluation errors name the file and the frame", "[evaluation
   const EvalOptions o = options("auto", 2);
   auto run = [&](const ResultFile& p) {
     write_result_file(path, p, FileKind::kPredictions);
-    ReadOptions ro;
+    ReadSettings ro;
     ro.block_bytes = 512;
     return evaluate_file(gt, path, kConfigs, o, kRange, ro);
   };
@@ -246,7 +246,7 @@ TEST_CASE("stream_result_file hands every frame once with its index", "[evaluati
   };
   for (const int threads : {1, 2}) {
     Counter c;
-    ReadOptions ro;
+    ReadSettings ro;
     ro.num_threads = threads;
     ro.block_bytes = 1000;
     stream_result_file(dir + "/pred.json", FileKind::kPredictions, c, ro);

@@ -43,7 +43,7 @@ TEST_CASE("predict_dataset writes one frame per view of the latest timestamp, wi
   SmallModel m;
   auto& [o, net, ds_ptr] = m;
   const data::Dataset& ds = *ds_ptr;
-  inference::PredictOptions po;
+  inference::PredictSettings po;
   po.top_k = 4;
   po.num_frames = 2;
   po.num_samples = 3;
@@ -61,7 +61,7 @@ TEST_CASE("predict_dataset writes one frame per view of the latest timestamp, wi
 }
 
 TEST_CASE("predicted_indices takes every k-th sample, at most num_samples of them", "[training][predict]") {
-  inference::PredictOptions po;
+  inference::PredictSettings po;
   CHECK(inference::predicted_indices(4, po) == std::vector<int64_t>{0, 1, 2, 3});
   po.sample_stride = 3;
   CHECK(inference::predicted_indices(10, po) == std::vector<int64_t>{0, 3, 6, 9});
@@ -77,7 +77,7 @@ TEST_CASE("predict_dataset with a stride scores samples 0, k, 2k with their own 
   SmallModel m;
   auto& net = m.net;
   const data::Dataset& ds = *m.ds;
-  inference::PredictOptions po;
+  inference::PredictSettings po;
   po.top_k = 3;
   po.num_frames = 2;
   po.num_samples = 1;

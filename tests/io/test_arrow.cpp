@@ -150,7 +150,7 @@ TEST_CASE("every supported column type round-trips through the writer", "[data][
   for (auto compression : {ArrowCompression::kNone, ArrowCompression::kLz4Frame}) {
     for (int64_t batch : {int64_t{0}, int64_t{1}, int64_t{5}}) {
       INFO("compression " << static_cast<int>(compression) << ", rows per batch " << batch);
-      ArrowWriteOptions options;
+      ArrowWriteSettings options;
       options.compression = compression;
       options.rows_per_batch = batch;
       const Table back = parse(serialize_arrow_file(t, options));
@@ -181,7 +181,7 @@ TEST_CASE("the fixture's tables survive a rewrite by the writer bit for bit", "[
                            "/city_SE3_egovehicle.feather"}) {
     INFO(file);
     const Table original = read_arrow_file(fixture_log() + file);
-    ArrowWriteOptions options;
+    ArrowWriteSettings options;
     options.rows_per_batch = 1000;
     require_equal(original, parse(serialize_arrow_file(original, options)));
   }
@@ -218,7 +218,7 @@ TEST_CASE("unsupported files and columns are refused with the file and the colum
   namespace fmt = format;
   Table t("t");
   t.add(Column::floats("fx_px", ColumnType::kFloat64, {1.0, 2.0})).add(Column::strings("sensor_name", {"a", "b"}));
-  ArrowWriteOptions lz4;
+  ArrowWriteSettings lz4;
   auto fields = [&] {
     return std::vector<io::flatbuffer::TableBuilder>{arrow_detail::field(t.columns()[0]),
                                                      arrow_detail::field(t.columns()[1])};
@@ -288,7 +288,7 @@ TEST_CASE("unsupported files and columns are refused with the file and the colum
                       Catch::Contains("/nonexistent/intrinsics.feather: cannot read"));
   }
   SECTION("a row count beyond the buffers is refused before anything is allocated") {
-    ArrowWriteOptions raw;
+    ArrowWriteSettings raw;
     raw.compression = ArrowCompression::kNone;
     Table one("one");
     one.add(Column::integers("timestamp_ns", ColumnType::kInt64, {1, 2}));

@@ -44,7 +44,7 @@ std::string writer_made() {
       .add(Column::floats("f", ColumnType::kFloat32, floats))
       .add(Column::strings("large", names, true))
       .add(Column::bools("flag", flags).set_null(7));
-  ArrowWriteOptions options;
+  ArrowWriteSettings options;
   options.compression = ArrowCompression::kNone;
   options.rows_per_batch = 16;
   return serialize_arrow_file(t, options);

@@ -46,7 +46,7 @@ TEST_CASE("state dict round trip in both formats and every stored float dtype", 
       tensors.emplace_back("head.weight", torch::zeros({5}));  // outside the prefix: ignored
       flexmap::io::save_state_dict(path, tensors);
       Net dst;
-      flexmap::io::LoadOptions lo;
+      flexmap::io::LoadSettings lo;
       lo.prefix = "model.";
       const auto report = flexmap::io::load_state_dict(dst, path, lo);
       CHECK(report.clean());
@@ -82,7 +82,7 @@ TEST_CASE("strict load lists every missing, unexpected and mismatched key", "[co
     }
   }
   // Nothing was loaded by the failed strict attempt; non-strict loads the matching key.
-  flexmap::io::LoadOptions lo;
+  flexmap::io::LoadSettings lo;
   lo.strict = false;
   const auto report = flexmap::io::load_state_dict(net, path, lo);
   CHECK(report.loaded == 1);

@@ -26,7 +26,7 @@ inline data::DataOptions nuscenes_world_options() {
 // Writes the world to <temp>/<name> at width x height; returns the folder.
 inline std::string write_nuscenes_copy(const std::string& name, const data::DataOptions& world, int64_t width = 1600,
                                        int64_t height = 900) {
-  data::synthetic::NuscenesWriteOptions w;
+  data::synthetic::NuscenesWriteSettings w;
   w.root = temp_dir(name);
   w.show_progress = false;
   w.image_width = width;

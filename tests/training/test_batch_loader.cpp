@@ -15,7 +15,7 @@ std::shared_ptr<const data::Dataset> small_dataset() {
 }
 
 data::DynamicBatchSampler sampler_for(const data::Dataset& ds, int64_t size_override = 0) {
-  data::SamplerOptions so;
+  data::SamplerSettings so;
   so.camera_configs = {"front", "front_back"};
   so.num_frames = {1, 2};
   so.frames_per_batch = 4;
@@ -33,7 +33,7 @@ TEST_CASE("a training batch is time-major with the latest frame last", "[trainin
   plan.cameras = {"CAM_FRONT", "CAM_BACK"};
   plan.num_frames = 2;
   plan.samples = {3, 9};
-  LoaderOptions lo;
+  LoaderSettings lo;
   const auto b = build_batch(*ds, plan, lo);
   CHECK(b.images.sizes() == torch::IntArrayRef({2, 4, 3, 56, 98}));
   CHECK(b.images.min().item<double>() >= 0.0);
@@ -65,9 +65,9 @@ TEST_CASE("a training batch is time-major with the latest frame last", "[trainin
 
 TEST_CASE("the prefetching loader returns the batches of a synchronous one in step order", "[training][loader]") {
   const auto ds = small_dataset();
-  LoaderOptions sync;
+  LoaderSettings sync;
   sync.num_workers = 0;
-  LoaderOptions async;
+  LoaderSettings async;
   async.num_workers = 2;
   BatchLoader a(ds, sampler_for(*ds), sync, 5), b(ds, sampler_for(*ds), async, 5);
   for (int i = 0; i < 4; ++i) {
@@ -90,7 +90,7 @@ TEST_CASE("a worker's error is rethrown for its step", "[training][loader]") {
     }
   }
   REQUIRE(bad >= 0);
-  LoaderOptions lo;
+  LoaderSettings lo;
   lo.num_workers = 2;
   BatchLoader loader(ds, sampler, lo, bad);
   CHECK_THROWS_AS(loader.next(), flexmap::Error);

@@ -24,7 +24,7 @@ std::shared_ptr<const MemoryDataset> memory_dataset() {
 // front and front_back with the given choices of T, frames_per_batch frames per step.
 data::DynamicBatchSampler sampler_over(const data::Dataset& ds, std::vector<int64_t> num_frames,
                                        int64_t frames_per_batch) {
-  data::SamplerOptions so;
+  data::SamplerSettings so;
   so.camera_configs = {"front", "front_back"};
   so.num_frames = std::move(num_frames);
   so.frames_per_batch = frames_per_batch;
@@ -94,7 +94,7 @@ TEST_CASE("the loader builds a batch from the interface: the sequence's frames o
   plan.cameras = {"CAM_FRONT", "CAM_BACK"};
   plan.num_frames = 3;
   plan.samples = {5, 60};
-  training::LoaderOptions lo;
+  training::LoaderSettings lo;
   const auto b = training::build_batch(*ds, plan, lo);
   REQUIRE(b.images.sizes() == torch::IntArrayRef({2, 6, 3, 56, 98}));
   // s = t*V + v: sequence 0 holds 3, 4, 5; sequence 1 holds 58, 59, 60.
@@ -117,7 +117,7 @@ TEST_CASE("a prefetching loader over the interface returns the sampler's plans i
           "[training][loader][dataset]") {
   const auto ds = memory_dataset();
   const auto sampler = sampler_over(*ds, {1, 2, 17}, 34);
-  training::LoaderOptions lo;
+  training::LoaderSettings lo;
   lo.num_workers = 2;
   training::BatchLoader loader(ds, sampler, lo, 7);
   for (int64_t step = 7; step < 15; ++step) {
@@ -138,7 +138,7 @@ TEST_CASE("prediction over the interface: one frame per view, shorter sequences 
   auto o = testing::small_experiment();
   torch::manual_seed(0);
   model::FlexMap net(o.model());
-  inference::PredictOptions po;
+  inference::PredictSettings po;
   po.top_k = 4;
   po.num_frames = 2;
   po.sample_stride = 1;

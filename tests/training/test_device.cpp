@@ -100,7 +100,7 @@ TEST_CASE("prediction on the test device gives the CPU's elements", "[training][
   torch::manual_seed(0);
   model::FlexMap net(o.model());
   net->eval();
-  inference::PredictOptions po;
+  inference::PredictSettings po;
   po.top_k = 5;
   po.num_frames = 2;
   po.num_samples = 2;

@@ -5,7 +5,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/data/av2/av2_gt.h"
-#include "flexmap/geometry/gt_pipeline.h"
+#include "flexmap/data/av2/log_reader.h"
 
 namespace flexmap::data::av2 {
 
@@ -34,7 +34,8 @@ ImageFit image_fit(const DataOptions& options, const geometry::Intrinsics& nativ
                                                    : fit_crop(w, h, out_h, out_w, options.av2().crop_anchor_y());
 }
 
-Av2Dataset::Av2Dataset(DataOptions options, Split split, bool show_progress) : Dataset(std::move(options), split) {
+Av2Dataset::Av2Dataset(DataOptions options, Split split, bool show_progress)
+    : CachedGtDataset(std::move(options), split, "Argoverse 2") {
   const int threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   const std::string label = split_label(this->options(), split);
   index_ = index_split(this->options(), split, threads);
@@ -45,51 +46,27 @@ Av2Dataset::Av2Dataset(DataOptions options, Split split, bool show_progress) : D
                           std::string(split == Split::kTrain ? "train_split" : "val_split") + "; " +
                           std::to_string(index_.dropped_frames) + " frames dropped for a missing camera)");
   }
-  layout_ = SceneLayout(index_.log_lengths);
-  cache_ = load_or_build_av2_gt_cache(this->options().av2().cache_folder() + "/gt_" + label + ".bin", index_, label,
-                                      this->options().gt(), threads, show_progress);
+  set_contents(index_.cameras, SceneLayout(index_.log_lengths),
+               load_or_build_av2_gt_cache(this->options().av2().cache_folder() + "/gt_" + label + ".bin", index_, label,
+                                          this->options().gt(), threads, show_progress));
 }
 
-std::string Av2Dataset::token(int64_t index) const {
-  if (index < 0 || index >= size())
-    throw input_error("Argoverse 2", "sample " + std::to_string(index) + " out of range");
-  return index_.samples[static_cast<size_t>(index)].token;
-}
-
-Sample Av2Dataset::load(int64_t index, const SampleRequest& request) const {
+Sample Av2Dataset::frame(int64_t index) const {
   const Av2Sample& s = index_.samples[static_cast<size_t>(index)];
   Sample out;
   out.token = s.token;
-  out.index = index;
   out.scene = s.log;
-  out.frame = layout_.position(index);
   out.scene_name = index_.log_ids[static_cast<size_t>(s.log)];
   out.timestamp = s.timestamp_ns / 1000;
   out.ego_to_global = s.reference_to_city;
-  const std::vector<std::string>& wanted = request.cameras.empty() ? index_.cameras : request.cameras;
-  const int64_t p = request.num_points > 0 ? request.num_points : options().gt().num_points();
-  const std::vector<geometry::MapElement> patch = cache_.elements(index);
-  for (const auto& name : wanted) {
-    const auto it = std::find(index_.cameras.begin(), index_.cameras.end(), name);
-    if (it == index_.cameras.end()) {
-      throw input_error(s.token, "camera '" + name + "' is not a configured ring camera of this dataset");
-    }
-    const Av2CameraFrame& f = s.cameras[static_cast<size_t>(it - index_.cameras.begin())];
-    const ImageFit fit = image_fit(options(), f.intrinsics);
-    CameraView view;
-    view.name = name;
-    view.camera.name = name;
-    view.camera.intrinsics = fit.apply(f.intrinsics);
-    view.camera.cam_to_ego = f.cam_to_reference;
-    view.ego_to_global = f.ego_to_city;
-    view.gt = view_gt(patch, view.camera, options().gt(), p, s.token);
-    if (request.with_images) {
-      const std::string path = camera_image_path(index_.log_dirs[static_cast<size_t>(s.log)], name, f.timestamp_ns);
-      view.image = load_fitted_image(path, fit, options().av2().reduced_decode(), "sample " + s.token);
-    }
-    out.views.push_back(std::move(view));
-  }
   return out;
+}
+
+Av2Dataset::CameraSource Av2Dataset::camera(int64_t index, size_t camera) const {
+  const Av2Sample& s = index_.samples[static_cast<size_t>(index)];
+  const Av2CameraFrame& f = s.cameras[camera];
+  return {f.intrinsics, f.cam_to_reference, f.ego_to_city,
+          camera_image_path(index_.log_dirs[static_cast<size_t>(s.log)], index_.cameras[camera], f.timestamp_ns)};
 }
 
 std::shared_ptr<const Dataset> make_av2_dataset(const DataOptions& options, Split split) {

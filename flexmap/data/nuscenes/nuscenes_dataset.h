@@ -2,8 +2,8 @@
 // nuScenes as a data::Dataset (data.dataset: nuscenes; docs/datasets.md): the v1.0 tables, the
 // map expansion through the GT cache, the key-frame JPEGs. Construction reads the tables (shared
 // between the splits of one process), indexes the split (every problem found is reported at once)
-// and reads or builds the split's GT cache; `sample` then decodes the requested cameras' images
-// and runs steps 2-4 of the GT pipeline on the cached patch elements.
+// and reads or builds the split's GT cache; a sample is built from them as every cached-GT
+// dataset's is (cached_gt_dataset.h).
 //
 // Frames: a sample's ego frame (Sample::ego_to_global) is its LIDAR_TOP ego pose moved to the
 // ground point under the LiDAR (nuscenes_index.h); CameraView::camera.cam_to_ego maps into it
@@ -12,8 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "flexmap/data/dataset.h"
-#include "flexmap/data/gt_cache.h"
+#include "flexmap/data/cached_gt_dataset.h"
 #include "flexmap/data/nuscenes/nuscenes_index.h"
 
 namespace flexmap::data::nuscenes {
@@ -32,24 +31,22 @@ std::shared_ptr<const NuscenesTables> shared_tables(const DataOptions& options);
 // Throws flexmap::Error (kInput) listing the first problems of `index` and their count.
 void throw_if_problems(const SplitIndex& index, const std::string& split);
 
-class NuscenesDataset : public Dataset {
+class NuscenesDataset : public CachedGtDataset {
  public:
   NuscenesDataset(DataOptions options, Split split, bool show_progress = true);
 
-  const SceneLayout& scenes() const override { return layout_; }
-  std::vector<std::string> camera_names() const override { return index_.channels; }
-  std::string token(int64_t index) const override;
   const SplitIndex& index() const { return index_; }
-  const GtCache& gt_cache() const { return cache_; }
   std::string root() const { return options().nuscenes().root(); }
 
  protected:
-  Sample load(int64_t index, const SampleRequest& request) const override;
+  Sample frame(int64_t index) const override;
+  CameraSource camera(int64_t index, size_t camera) const override;
+  // The whole image stretched to data.image_size (image_loader.h).
+  ImageFit fit(const geometry::Intrinsics& native) const override;
+  bool reduced_decode() const override { return options().nuscenes().reduced_decode(); }
 
  private:
   SplitIndex index_;
-  SceneLayout layout_;
-  GtCache cache_;
 };
 
 std::shared_ptr<const Dataset> make_nuscenes_dataset(const DataOptions& options, Split split);

@@ -99,7 +99,7 @@ struct Av2Writer {
     if (write.max_scenes >= 0) scenes = std::min(scenes, write.max_scenes);
     int64_t total = 0;
     for (int64_t s = 0; s < scenes; ++s) total += dataset.scenes().scene_length(s);
-    ProgressOptions po;
+    ProgressSettings po;
     po.unit = "samples";
     Progress progress(std::string("av2 ") + split_name(split), total, po);
     if (!write.show_progress) progress.set_sink([](const std::string&, bool) {});

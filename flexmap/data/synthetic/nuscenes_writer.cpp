@@ -146,7 +146,7 @@ void write_drivable_mask(const RoadNetwork& network, const std::vector<double>& 
 
 // Working state of write_nuscenes: the output folders, the tables being filled and the counts.
 struct NuscenesWriter {
-  NuscenesWriter(const DataOptions& options_, const NuscenesWriteOptions& write_)
+  NuscenesWriter(const DataOptions& options_, const NuscenesWriteSettings& write_)
       : options(options_),
         write(write_),
         root(write_.root),
@@ -155,7 +155,7 @@ struct NuscenesWriter {
         params{cv::IMWRITE_JPEG_QUALITY, write_.jpeg_quality} {}
 
   const DataOptions& options;
-  const NuscenesWriteOptions& write;
+  const NuscenesWriteSettings& write;
   const fs::path root;
   const fs::path tables;
   json scene_t = json::array(), sample_t = json::array(), sample_data_t = json::array(), calib_t = json::array(),
@@ -184,7 +184,7 @@ struct NuscenesWriter {
     int64_t total_frames = 0;
     for (int64_t s = 0; s < scenes; ++s)
       total_frames += std::min(dataset.frames_per_scene(), dataset.size() - s * dataset.frames_per_scene());
-    ProgressOptions po;
+    ProgressSettings po;
     po.unit = "samples";
     Progress progress(std::string("nuscenes ") + split_name(split), total_frames, po);
     if (!write.show_progress) progress.set_sink([](const std::string&, bool) {});
@@ -413,7 +413,7 @@ json map_expansion_json(const RoadNetwork& network, const std::string& location)
   return out;
 }
 
-NuscenesWriteSummary write_nuscenes(const DataOptions& options, const NuscenesWriteOptions& write) {
+NuscenesWriteSummary write_nuscenes(const DataOptions& options, const NuscenesWriteSettings& write) {
   if (write.root.empty()) throw usage_error("the nuScenes output folder is empty");
   if (write.image_width < 1 || write.image_height < 1 || write.image_width > 8192 || write.image_height > 8192) {
     throw usage_error("the nuScenes image size must be within 1 .. 8192 px");

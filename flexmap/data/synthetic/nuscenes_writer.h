@@ -30,7 +30,7 @@
 
 namespace flexmap::data::synthetic {
 
-struct NuscenesWriteOptions {
+struct NuscenesWriteSettings {
   std::string root;  // output folder (created)
   std::string version = "v1.0-synthetic";
   int64_t max_scenes = -1;  // per split; -1 = every scene of the config
@@ -55,6 +55,6 @@ std::string nuscenes_token(const std::string& key);
 nlohmann::json map_expansion_json(const RoadNetwork& network, const std::string& location);
 
 // Writes train and val splits of data.synthetic. Throws flexmap::Error on I/O failures.
-NuscenesWriteSummary write_nuscenes(const DataOptions& options, const NuscenesWriteOptions& write);
+NuscenesWriteSummary write_nuscenes(const DataOptions& options, const NuscenesWriteSettings& write);
 
 }  // namespace flexmap::data::synthetic

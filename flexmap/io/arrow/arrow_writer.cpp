@@ -70,7 +70,7 @@ flatbuffer::TableBuilder schema(const std::vector<flatbuffer::TableBuilder>& fie
   return s;
 }
 
-EncodedBatch encode_batch(const Table& table, int64_t begin, int64_t end, const ArrowWriteOptions& options,
+EncodedBatch encode_batch(const Table& table, int64_t begin, int64_t end, const ArrowWriteSettings& options,
                           int8_t codec) {
   const bool lz4 = options.compression == ArrowCompression::kLz4Frame;
   EncodedBatch batch;
@@ -188,7 +188,7 @@ std::string assemble_file(const flatbuffer::TableBuilder& schema, const std::vec
 
 }  // namespace arrow_detail
 
-std::string serialize_arrow_file(const Table& table, const ArrowWriteOptions& options) {
+std::string serialize_arrow_file(const Table& table, const ArrowWriteSettings& options) {
   std::vector<flatbuffer::TableBuilder> fields;
   for (const Column& c : table.columns()) fields.push_back(arrow_detail::field(c));
   std::vector<arrow_detail::EncodedBatch> batches;
@@ -199,7 +199,7 @@ std::string serialize_arrow_file(const Table& table, const ArrowWriteOptions& op
   return arrow_detail::assemble_file(arrow_detail::schema(fields), batches);
 }
 
-void write_arrow_file(const std::string& path, const Table& table, const ArrowWriteOptions& options) {
+void write_arrow_file(const std::string& path, const Table& table, const ArrowWriteSettings& options) {
   write_file_atomic(path, serialize_arrow_file(table, options));
 }
 

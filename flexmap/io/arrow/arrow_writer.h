@@ -14,14 +14,14 @@ namespace flexmap::io::arrow {
 
 enum class ArrowCompression { kNone, kLz4Frame };
 
-struct ArrowWriteOptions {
+struct ArrowWriteSettings {
   ArrowCompression compression = ArrowCompression::kLz4Frame;
   int64_t rows_per_batch = 0;  // 0: the whole table in one record batch
 };
 
-std::string serialize_arrow_file(const Table& table, const ArrowWriteOptions& options = {});
+std::string serialize_arrow_file(const Table& table, const ArrowWriteSettings& options = {});
 // Writes atomically (a reader never sees half a file). Throws flexmap::Error.
-void write_arrow_file(const std::string& path, const Table& table, const ArrowWriteOptions& options = {});
+void write_arrow_file(const std::string& path, const Table& table, const ArrowWriteSettings& options = {});
 
 // The pieces, for tests that build files the writer would not (other types, codecs, versions).
 namespace arrow_detail {
@@ -32,7 +32,7 @@ struct EncodedBatch {
   std::string body;
 };
 // Rows [begin, end) of the table as one record batch; `codec` is written into its BodyCompression.
-EncodedBatch encode_batch(const Table& table, int64_t begin, int64_t end, const ArrowWriteOptions& options,
+EncodedBatch encode_batch(const Table& table, int64_t begin, int64_t end, const ArrowWriteSettings& options,
                           int8_t codec = 0);
 // `block_copies` > 1 lists each batch's block that many times in the footer (a damaged file).
 std::string assemble_file(const flatbuffer::TableBuilder& schema, const std::vector<EncodedBatch>& batches,

@@ -109,7 +109,7 @@ torch::Tensor PyramidFusionImpl::run(const std::vector<torch::Tensor>& layers, i
 }
 
 void PyramidFusionImpl::load_from_vggt(const std::string& path, const std::string& prefix) {
-  io::LoadOptions lo;
+  io::LoadSettings lo;
   lo.prefix = prefix;
   lo.strict = false;
   auto report = io::load_state_dict(*this, path, lo);

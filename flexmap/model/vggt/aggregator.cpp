@@ -64,7 +64,7 @@ void AggregatorImpl::load_checkpoint(const std::string& path) {
 }
 
 void AggregatorImpl::load_checkpoint(const std::string& path, const std::string& prefix, bool strict) {
-  io::LoadOptions lo;
+  io::LoadSettings lo;
   lo.prefix = prefix;
   lo.strict = strict;
   io::load_state_dict(*this, path, lo);

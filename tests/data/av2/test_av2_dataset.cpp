@@ -97,7 +97,7 @@ TEST_CASE("the AV2 reader goes through the dataset factory with data.dataset: av
   const Sample s = d->sample(1, {{"ring_rear_left", "ring_rear_right"}, 0, false});
   CHECK(s.views.size() == 2);
   CHECK(s.token.find('/') != std::string::npos);
-  CHECK_THROWS_WITH(d->sample(0, {{"CAM_FRONT"}, 0, false}), Catch::Contains("not a configured ring camera"));
+  CHECK_THROWS_WITH(d->sample(0, {{"CAM_FRONT"}, 0, false}), Catch::Contains("not a configured camera"));
 }
 
 TEST_CASE("AV2 sync: every camera's nearest image within the tolerance, else the frame is dropped", "[data][av2]") {

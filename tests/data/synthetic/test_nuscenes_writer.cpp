@@ -40,7 +40,7 @@ TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion an
   auto o = flexmap::testing::small_synthetic_options(5);
   o.synthetic().num_train_samples(3).num_val_samples(2).frames_per_scene(3);
   const std::string root = flexmap::testing::temp_dir("nuscenes_writer");
-  NuscenesWriteOptions w;
+  NuscenesWriteSettings w;
   w.root = root;
   w.show_progress = false;
   w.image_width = 196;  // the rendered size (the reader's tests write 1600 x 900)

@@ -100,7 +100,7 @@ TEST_CASE("the nuScenes writer's files are pinned for a small world", "[data][sy
   auto o = flexmap::testing::small_synthetic_options(5);
   o.synthetic().num_train_samples(3).num_val_samples(2).frames_per_scene(3);
   const std::string root = flexmap::testing::temp_dir("world_pin_nuscenes");
-  NuscenesWriteOptions w;
+  NuscenesWriteSettings w;
   w.root = root;
   w.show_progress = false;
   write_nuscenes(o, w);
