@@ -1,3 +1,4 @@
+#include <cmath>
 #include <memory>
 
 #include "flexmap/core/memory_usage.h"
@@ -16,6 +17,8 @@ TEST_CASE("resident memory and its peak follow a touched allocation", "[core][me
     for (size_t i = 0; i < (kMib << 20); i += 4096) bytes[i] = 1;
     CHECK(flexmap::resident_mib() >= before + 0.9 * kMib);
     CHECK(flexmap::peak_resident_mib() >= before + 0.9 * kMib);
+    // The same peak in GiB (within what one page more between the two reads can add).
+    CHECK(std::abs(flexmap::peak_resident_gib() * 1024.0 - flexmap::peak_resident_mib()) <= 1.0);
   }
   // A new peak period starts at what is resident now (the allocator may keep the freed block).
   if (flexmap::reset_peak_resident()) {

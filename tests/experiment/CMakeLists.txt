@@ -4,4 +4,5 @@ flexmap_test(experiment TORCH
   test_env_info.cpp
   test_layering.cpp
   test_config_mutation.cpp
+  test_benchmark_presets.cpp
 )
