@@ -7,6 +7,7 @@
 
 #include "flexmap/core/error.h"
 #include "flexmap/core/threading/parallel_for.h"
+#include "flexmap/geometry/polyline.h"
 #include "flexmap/geometry/view_frame.h"
 
 namespace flexmap::evaluation {
@@ -87,10 +88,14 @@ void draw_lines(cv::Mat& mask, const std::vector<geometry::Polyline>& lines, con
                        static_cast<int>(std::lround(std::clamp(row, -lim, lim) * scale)));
     }
     if (pts.size() < 2) continue;
+    // A closed element (its first point repeated last: a crossing, a boundary loop) is drawn as a
+    // closed curve, so that its closing side is drawn whichever vertex it starts at.
+    const bool closed = geometry::is_closed(line, 1e-6);  // as the AP's clip decides
+    if (closed) pts.pop_back();
     // Vertices within a quarter pixel of the simplified line are dropped (resampled elements carry
     // ~3 points per pixel; every vertex of a thick polyline costs a round joint).
-    cv::approxPolyDP(std::vector<cv::Point>(pts), pts, 0.25 * scale, false);
-    cv::polylines(mask, pts, false, cv::Scalar(1), thickness, cv::LINE_8, kShift);
+    cv::approxPolyDP(std::vector<cv::Point>(pts), pts, 0.25 * scale, closed);
+    cv::polylines(mask, pts, closed, cv::Scalar(1), thickness, cv::LINE_8, kShift);
   }
 }
 

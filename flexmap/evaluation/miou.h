@@ -2,9 +2,10 @@
 // Per-sample mIoU (docs/design.md section 4): per sample, the predictions of every active view (score >=
 // score_threshold) and the union of the active views' GT are moved to the ego frame and drawn as
 // lines of width line_width (m) on an H x W canvas over miou_range (ego frame: x forward along the
-// width, y left up the height); IoU per class = sum over samples of |pred & gt| pixels / sum of
-// |pred | gt| pixels (HDMapNet's accumulation), mean over the classes with a non-empty union.
-// View -> ego uses each view's camera ("camera" metadata); when every view of a sample carries an
+// width, y left up the height), a closed element (its first point repeated last) as a closed
+// curve; IoU per class = sum over samples of |pred & gt| pixels / sum of |pred | gt| pixels
+// (HDMapNet's accumulation), mean over the classes with a non-empty union. View -> ego uses each
+// view's camera ("camera" metadata); when every view of a sample carries an
 // "ego_pose", the views are moved through the global frame into the ego frame of the sample's first
 // stream, so views taken at different times line up (the GT poses).
 #include <cstdint>

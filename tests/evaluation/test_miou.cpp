@@ -1,6 +1,7 @@
 #include <cmath>
 
 #include "flexmap/evaluation/miou.h"
+#include "flexmap/geometry/polyline.h"
 #include "support/catch.h"
 #include "support/eval_test_utils.h"
 #include "support/test_cameras.h"
@@ -65,6 +66,33 @@ TEST_CASE("IoU of identical, disjoint and half-overlapping rasters", "[evaluatio
   // Below the score threshold the prediction is not drawn.
   r = one_sample({g}, {pred(segment(0, 10, 0, 25), 0.1)});
   CHECK(*r.iou[0] == 0.0);
+}
+
+TEST_CASE("a closed element is drawn closed, whichever vertex it starts at", "[evaluation][miou]") {
+  const MiouSettings s;
+  // A 10 m x 6 m crossing, resampled over its loop to 100 points (the first repeated last, as the
+  // GT pipeline writes closed elements), and the same ring started at another vertex.
+  const geometry::Polyline corners = {{5, -3}, {15, -3}, {15, 3}, {5, 3}};
+  const auto ring = geometry::resample_ring(corners, 100);
+  REQUIRE(ring.front() == ring.back());
+  geometry::Polyline shifted(ring.begin() + 37, ring.end() - 1);
+  shifted.insert(shifted.end(), ring.begin(), ring.begin() + 37);
+  shifted.push_back(shifted.front());
+  const cv::Mat a = rasterize({ring}, s), b = rasterize({shifted}, s);
+  // Every side is drawn, the closing one included: the middle of each side is set.
+  const auto pixel = [&](const cv::Mat& m, double x, double y) {
+    return m.at<uint8_t>(static_cast<int>((30.0 - y) / 0.3), static_cast<int>((x + 60.0) / 0.3));
+  };
+  for (const auto& [x, y] : std::vector<std::pair<double, double>>{{10, -3}, {15, 0}, {10, 3}, {5, 0}}) {
+    INFO(x << ", " << y);
+    CHECK(pixel(a, x, y) == 1);
+    CHECK(pixel(b, x, y) == 1);
+  }
+  // The same ring from another start: the same pixels, so IoU 1 (an open drawing left out a side).
+  CHECK(cv::countNonZero(a != b) == 0);
+  const ResultFrame g = with_camera(frame("s", "F", {element(1, ring)}), 0);
+  const auto r = one_sample({g}, {frame("s", "F", {element(1, shifted, 0.9)})});
+  CHECK(*r.iou[1] == 1.0);
 }
 
 TEST_CASE("views are moved to the ego frame and the GT is their union", "[evaluation][miou]") {
