@@ -127,7 +127,7 @@ Difference compare_models(const std::string& a, const std::string& b, double tol
 TEST_CASE("2 ranks x 2 sequences for 5 steps end with the parameters of 1 process x 4", "[e2e][distributed]") {
   // The two runs sum the batch in a different order (one GEMM over 4 sequences against two over 2
   // and the all-reduce), which moves the gradients by float32 rounding only.
-  const std::string& one = reference_run();
+  const std::string one = reference_run();
   const std::string two = flexmap::testing::temp_dir("dist_two_smooth");
   const auto r = run(app("flexmap_train") + " --nproc 2 " + train_args(two, 5, kSmooth), two + ".log");
   INFO(r.second);
@@ -164,7 +164,7 @@ TEST_CASE("with the shipped recipe the 2-rank run stays within Adam's amplificat
   // eps = 1e-8 and the direction loss on: a gradient that rounding moves across zero moves its
   // parameter by up to 2 lr per step, so no parameter may differ by more than 2 lr x 5 steps, and
   // the losses agree to the direction term's rounding.
-  const std::string& one = reference_run("");
+  const std::string one = reference_run("");
   const std::string two = flexmap::testing::temp_dir("dist_two");
   const auto r = run(app("flexmap_train") + " --nproc 2 " + train_args(two, 5), two + ".log");
   INFO(r.second);
@@ -179,7 +179,7 @@ TEST_CASE("with the shipped recipe the 2-rank run stays within Adam's amplificat
 }
 
 TEST_CASE("resume works with another world size and continues the same run", "[e2e][distributed]") {
-  const std::string& one = reference_run();
+  const std::string one = reference_run();
   const std::string wd = flexmap::testing::temp_dir("dist_resume");
   // 2 ranks x 2 to step 3, then 1 process x 4 to step 5: the same steps as the reference's.
   auto r = run(app("flexmap_train") + " --nproc 2 " + train_args(wd, 3, kSmooth), wd + ".log");
@@ -196,7 +196,7 @@ TEST_CASE("resume works with another world size and continues the same run", "[e
 }
 
 TEST_CASE("a 2-rank evaluation equals the 1-rank one", "[e2e][distributed]") {
-  const std::string& one = reference_run();
+  const std::string one = reference_run();
   const std::string wd = flexmap::testing::temp_dir("dist_eval");
   const std::string args =
       "--config configs/smoke.yaml --set run.num_threads=1 --set eval.num_samples=7 "
@@ -306,7 +306,7 @@ TEST_CASE("torchrun --no_python launches flexmap_train", "[e2e][distributed]") {
         "was built without it, so its torchrun cannot start (docs/distributed.md)");
     return;
   }
-  const std::string& one = reference_run();
+  const std::string one = reference_run();
   const std::string wd = flexmap::testing::temp_dir("dist_torchrun");
   // --redirects / --tee 1: Debian's torch 1.13 on Python 3.11 cannot parse their default "0"
   // (AttributeError in elastic/multiprocessing/api.py: Python 3.11 no longer iterates the
