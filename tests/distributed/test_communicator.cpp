@@ -12,30 +12,30 @@ using flexmap::testing::run_ranks;
 
 TEST_CASE("collectives of three ranks on Gloo", "[distributed][communicator]") {
   run_ranks(3, [](int rank, dist::Communicator& comm) {
-    CHECK(comm.rank() == rank);
-    CHECK(comm.world_size() == 3);
-    CHECK(comm.backend() == "gloo");
+    RANK_CHECK(comm.rank() == rank);
+    RANK_CHECK(comm.world_size() == 3);
+    RANK_CHECK(comm.backend() == "gloo");
     // Sum of float32 and float64 tensors, a non-contiguous one among them.
     std::vector<torch::Tensor> t = {torch::full({5}, static_cast<float>(rank + 1)),
                                     torch::arange(6, torch::kFloat64).reshape({2, 3}).t() * (rank + 1)};
     comm.all_reduce_sum(t, "the test's all-reduce");
-    CHECK(torch::equal(t[0], torch::full({5}, 6.0f)));
-    CHECK(torch::equal(t[1], torch::arange(6, torch::kFloat64).reshape({2, 3}).t() * 6));
+    RANK_CHECK(torch::equal(t[0], torch::full({5}, 6.0f)));
+    RANK_CHECK(torch::equal(t[1], torch::arange(6, torch::kFloat64).reshape({2, 3}).t() * 6));
     // Broadcast from rank 2.
     std::vector<torch::Tensor> b = {torch::full({3}, static_cast<double>(rank), torch::kFloat64)};
     comm.broadcast(b, 2, "the test's broadcast");
-    CHECK(torch::equal(b[0], torch::full({3}, 2.0, torch::kFloat64)));
+    RANK_CHECK(torch::equal(b[0], torch::full({3}, 2.0, torch::kFloat64)));
     comm.barrier("the test's barrier");
     // Bytes of different lengths (rank 1 sends none) gathered in rank order on rank 0.
     const std::string mine = rank == 1 ? "" : std::string(static_cast<size_t>(1000 * rank + 3), char('a' + rank));
     const auto all = comm.gather_bytes(mine, 0, "the test's gather");
     if (rank == 0) {
-      REQUIRE(all.size() == 3);
-      CHECK(all[0] == "aaa");
-      CHECK(all[1].empty());
-      CHECK(all[2] == std::string(2003, 'c'));
+      RANK_REQUIRE(all.size() == 3);
+      RANK_CHECK(all[0] == "aaa");
+      RANK_CHECK(all[1].empty());
+      RANK_CHECK(all[2] == std::string(2003, 'c'));
     } else {
-      CHECK(all.empty());
+      RANK_CHECK(all.empty());
     }
   });
 }

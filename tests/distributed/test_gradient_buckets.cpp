@@ -21,8 +21,8 @@ TEST_CASE("gradient buckets sum every gradient over the ranks", "[distributed][b
     auto params = make_parameters();
     // 0.1 MB buckets: the 3000 + 10 floats share one, the 70000 take another, float64 its own.
     dist::GradientBuckets buckets(params, 0.1, /*overlap=*/false, comm.world_size());
-    CHECK(buckets.num_buckets() == 3);
-    CHECK(buckets.bytes() == (3000 + 10 + 70000) * 4 + 4 * 8 + 3 * 4);
+    RANK_CHECK(buckets.num_buckets() == 3);
+    RANK_CHECK(buckets.bytes() == (3000 + 10 + 70000) * 4 + 4 * 8 + 3 * 4);
     const double r = rank + 1;
     params[0].mutable_grad() = torch::full({3000}, r);
     params[2].mutable_grad() = torch::arange(70000, torch::kFloat32).reshape({700, 100}) * r;
@@ -30,11 +30,11 @@ TEST_CASE("gradient buckets sum every gradient over the ranks", "[distributed][b
     // Parameter 1 has a gradient on rank 1 only; parameter 4 on no rank.
     if (rank == 1) params[1].mutable_grad() = torch::full({2, 5}, 7.0f);
     buckets.all_reduce(comm);
-    CHECK(torch::equal(params[0].grad(), torch::full({3000}, 3.0f)));
-    CHECK(torch::equal(params[1].grad(), torch::full({2, 5}, 7.0f)));  // zeros from rank 0
-    CHECK(torch::equal(params[2].grad(), torch::arange(70000, torch::kFloat32).reshape({700, 100}) * 3));
-    CHECK(torch::equal(params[3].grad(), torch::full({4}, 1.5, torch::kFloat64)));
-    CHECK_FALSE(params[4].grad().defined());  // as in one process: AdamW skips it
+    RANK_CHECK(torch::equal(params[0].grad(), torch::full({3000}, 3.0f)));
+    RANK_CHECK(torch::equal(params[1].grad(), torch::full({2, 5}, 7.0f)));  // zeros from rank 0
+    RANK_CHECK(torch::equal(params[2].grad(), torch::arange(70000, torch::kFloat32).reshape({700, 100}) * 3));
+    RANK_CHECK(torch::equal(params[3].grad(), torch::full({4}, 1.5, torch::kFloat64)));
+    RANK_CHECK_FALSE(params[4].grad().defined());  // as in one process: AdamW skips it
   });
 }
 
@@ -80,8 +80,8 @@ TEST_CASE("overlapped buckets start during backward and sum exactly as after it"
     // side head shares the last layer's).
     dist::GradientBuckets after(net.parameters, 0.01, /*overlap=*/false, comm.world_size());
     dist::GradientBuckets overlapped(net.parameters, 0.01, /*overlap=*/true, comm.world_size());
-    CHECK(after.num_buckets() == 6);
-    CHECK(overlapped.num_buckets() == 6);
+    RANK_CHECK(after.num_buckets() == 6);
+    RANK_CHECK(overlapped.num_buckets() == 6);
 
     net.loss(rank).backward();
     after.all_reduce(comm);
@@ -94,19 +94,19 @@ TEST_CASE("overlapped buckets start during backward and sum exactly as after it"
       overlapped.all_reduce(comm);
       // Rank 0 has no gradient for the side head (the first bucket) and starts nothing early;
       // rank 1 starts buckets while backward runs.
-      CHECK(overlapped.started_during_backward() == (rank == 1 ? 6 : 0));
+      RANK_CHECK(overlapped.started_during_backward() == (rank == 1 ? 6 : 0));
       const auto got = grads(net.parameters);
       for (size_t i = 0; i < got.size(); ++i) {
-        REQUIRE(got[i].defined() == expected[i].defined());
-        CHECK(torch::equal(got[i], expected[i]));  // bit for bit
+        RANK_REQUIRE(got[i].defined() == expected[i].defined());
+        RANK_CHECK(torch::equal(got[i], expected[i]));  // bit for bit
       }
       for (auto& p : net.parameters) p.mutable_grad() = torch::Tensor();
     }
     // The side head's gradients: rank 1's alone (zeros from rank 0), on both ranks.
-    CHECK(expected[expected.size() - 1].defined());
+    RANK_CHECK(expected[expected.size() - 1].defined());
 
     // A backward without arm() leaves the hooks idle, and all_reduce() says what was missed.
     net.loss(rank).backward();
-    CHECK_THROWS_WITH(overlapped.all_reduce(comm), Catch::Contains("without arm() before backward"));
+    RANK_CHECK_THROWS_WITH(overlapped.all_reduce(comm), Catch::Contains("without arm() before backward"));
   });
 }

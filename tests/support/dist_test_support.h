@@ -3,14 +3,33 @@
 // (as flexmap_train --nproc does), on loopback Gloo.
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "flexmap/distributed/communicator.h"
 #include "flexmap/distributed/store_server.h"
+#include "support/catch.h"
 
 namespace flexmap::testing {
+
+// Catch2's assertions are not thread-safe (Catch2 3.7 aborts when two threads assert at once): a
+// rank's body asserts through RANK_CHECK and its kin, which hold one lock for the assertion. Never
+// put a collective inside one: the other ranks would wait for the lock's holder.
+inline std::mutex& assertion_mutex() {
+  static std::mutex m;
+  return m;
+}
+#define FLEXMAP_RANK_ASSERT(ASSERTION, ...)                                                    \
+  do {                                                                                         \
+    const std::lock_guard<std::mutex> rank_assert_lock(::flexmap::testing::assertion_mutex()); \
+    ASSERTION(__VA_ARGS__);                                                                    \
+  } while (false)
+#define RANK_CHECK(...) FLEXMAP_RANK_ASSERT(CHECK, __VA_ARGS__)
+#define RANK_CHECK_FALSE(...) FLEXMAP_RANK_ASSERT(CHECK_FALSE, __VA_ARGS__)
+#define RANK_REQUIRE(...) FLEXMAP_RANK_ASSERT(REQUIRE, __VA_ARGS__)
+#define RANK_CHECK_THROWS_WITH(...) FLEXMAP_RANK_ASSERT(CHECK_THROWS_WITH, __VA_ARGS__)
 
 inline dist::DistEnv thread_rank_env(int rank, int world, int port, const std::string& prefix) {
   dist::DistEnv e;
