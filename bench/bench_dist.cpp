@@ -205,16 +205,19 @@ int run_overlap_rank(const OverlapArgs& a) {
 int run(AppContext& ctx, int argc, char** argv) {
   const auto& cli = ctx.cli;
   const auto steps = static_cast<int>(cli.positive("steps").value_or(10));
+  // --overlap takes a list of bucket sizes, the plain benchmark (and its ranks) one.
+  const bool overlap = cli.flag("overlap");
   const auto bucket_list = cli.number_list("bucket-mb");
+  const double bucket_mb = overlap ? 0.0 : cli.number("bucket-mb").value_or(25);
   const auto shapes = cli.value("shapes");
-  if (shapes) return run_rank(*shapes, steps, cli.number("bucket-mb").value_or(25));
+  if (shapes) return run_rank(*shapes, steps, bucket_mb);
 
   const std::string config = cli.value("config").value_or("configs/flexmap_nuscenes.yaml");
   const auto ranks = static_cast<int>(cli.positive("ranks").value_or(2));
   const double busbw = cli.number("nccl-busbw-gbs").value_or(230);
   std::vector<std::string> overrides = {"model.geometry.random_weights=true"};
   for (const auto& o : cli.values("set")) overrides.push_back(o);
-  if (cli.flag("overlap")) {
+  if (overlap) {
     OverlapArgs a;
     a.config = config;
     a.overrides = overrides;
@@ -231,7 +234,6 @@ int run(AppContext& ctx, int argc, char** argv) {
     std::vector<std::string> child(argv, argv + argc);
     return dist::launch_local(lo, child);
   }
-  const double bucket_mb = cli.number("bucket-mb").value_or(25);
   const auto options = load_experiment_config(config, overrides).options;
   int64_t numel = 0;
   const std::string file = "/tmp/bench_dist_shapes_" + std::to_string(::getpid()) + ".txt";

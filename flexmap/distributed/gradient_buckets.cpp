@@ -10,12 +10,11 @@
 namespace flexmap::dist {
 
 GradientBuckets::GradientBuckets(std::vector<torch::Tensor> parameters, double bucket_mb, bool overlap, int world_size)
-    : parameters_(std::move(parameters)), slots_(parameters_.size()), overlap_(overlap), got_(parameters_.size(), 0) {
-  if (world_size == 1) {
-    parameters_.clear();
-    overlap_ = false;
-    return;
-  }
+    // One rank: nothing to sum, so no parameter takes part (no buckets, no hooks).
+    : parameters_(world_size == 1 ? std::vector<torch::Tensor>{} : std::move(parameters)),
+      slots_(parameters_.size()),
+      overlap_(overlap && world_size > 1),
+      got_(parameters_.size(), 0) {
   const auto limit = static_cast<int64_t>(bucket_mb * 1024 * 1024);
   // Open buckets by (device, dtype); a bucket is closed once it reaches the limit. Reverse order:
   // the last parameters (the heads) get their gradients first.
