@@ -1,6 +1,7 @@
 flexmap_area(geometry
   SOURCES
     transform.cpp
+    patch_frame.cpp
     camera.cpp
     polyline.cpp
     geos_context.cpp

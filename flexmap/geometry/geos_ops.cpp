@@ -192,10 +192,13 @@ std::vector<Polyline> clip_line(const GeosContext& ctx, const Polyline& line, co
 std::vector<Polyline> clip_area(const GeosContext& ctx, const Polygon& polygon, const GEOSGeometry* clip) {
   const GeomPtr g = make_valid(ctx, make_polygon(ctx, polygon).get());
   const GeomPtr cut = intersection(ctx, g.get(), clip);
+  const bool clockwise = signed_area(polygon.exterior) < 0;
   std::vector<Polyline> out;
   for (Polygon& part : extract_polygons(ctx, cut.get())) {
     Polyline ring = remove_duplicates(part.exterior);
-    if (ring.size() >= 4 && std::abs(signed_area(ring)) > 0) out.push_back(std::move(ring));
+    const double a = signed_area(ring);
+    if (ring.size() < 4 || a == 0) continue;
+    out.push_back((a < 0) == clockwise ? std::move(ring) : reversed(ring));
   }
   return out;
 }

@@ -42,9 +42,10 @@ GeomPtr make_valid(const GeosContext& ctx, const GEOSGeometry* g);
 // points are removed; zero-length pieces dropped.
 std::vector<Polyline> clip_line(const GeosContext& ctx, const Polyline& line, const GEOSGeometry* clip);
 
-// A polygon clipped as an area to `clip`: the exterior rings (closed, holes dropped, as MapTR
-// keeps only exteriors of crossings) of the polygonal parts of the intersection. An invalid input
-// ring (self-intersecting) is repaired with make_valid first. Degenerate (zero-area) parts dropped.
+// A polygon clipped as an area to `clip`: the exterior rings (closed) of the polygonal parts of the
+// intersection, each oriented as the input's exterior (a crossing ring keeps its orientation; the
+// area a ring encloses meets a convex clip region in parts without holes). An invalid input ring
+// (self-intersecting) is repaired with make_valid first. Degenerate (zero-area) parts dropped.
 std::vector<Polyline> clip_area(const GeosContext& ctx, const Polygon& polygon, const GEOSGeometry* clip);
 
 // Buffer of a line by `distance` with flat ends and mitred joins (shapely's cap_style=FLAT,

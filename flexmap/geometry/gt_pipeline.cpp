@@ -87,11 +87,7 @@ std::vector<ViewElement> crop_to_range(const std::vector<MapElement>& elements, 
   for (MapElement& piece : clip_all(elements, box.get(), "bev_range crop", false)) {
     if (polyline_length(piece.points) < min_piece_length) continue;
     ViewElement v{piece.cls, std::move(piece.points), piece.area, piece.source};
-    if (piece.area) {
-      if (signed_area(v.points) > 0) v.points = reversed(v.points);  // clockwise, as MapTR
-    } else {
-      v.closed = is_closed(v.points, 1e-9);
-    }
+    if (!piece.area) v.closed = is_closed(v.points, 1e-9);  // an area piece keeps its ring's orientation
     out.push_back(std::move(v));
   }
   return out;

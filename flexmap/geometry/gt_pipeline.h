@@ -40,8 +40,8 @@ std::vector<MapElement> clip_to_fov(const std::vector<MapElement>& elements, con
 std::vector<MapElement> rotate_to_view(const std::vector<MapElement>& elements, const Eigen::Matrix2d& ego_to_view);
 
 // Step 4a: cut to bev_range = [x_min, y_min, x_max, y_max] (view frame, m); drops pieces shorter than
-// min_piece_length (m; a ring's length is its perimeter); crossings are oriented clockwise.
-// Pieces keep cls and source.
+// min_piece_length (m; a ring's length is its perimeter). Pieces keep cls and source; a crossing
+// piece keeps the orientation of its ring (exteriors clockwise, holes counter-clockwise).
 std::vector<ViewElement> crop_to_range(const std::vector<MapElement>& elements, const std::vector<double>& bev_range,
                                        double min_piece_length);
 

@@ -55,6 +55,69 @@ Polyline oriented(Polyline ring, bool clockwise) {
   return ring;
 }
 
+// The patch in the global frame: the square of side 2 * half around the ego, rotated by its yaw
+// (MapTR's get_patch_coord).
+GeomPtr global_patch(const GeosContext& ctx, const Rigid3& ego_to_global, double half) {
+  const Eigen::Matrix2d r = rotation_2d(ego_to_global.yaw());
+  const Eigen::Vector2d c = ego_to_global.translation.head<2>();
+  Polyline ring;
+  for (const Eigen::Vector2d& corner : {Eigen::Vector2d(-half, -half), Eigen::Vector2d(half, -half),
+                                        Eigen::Vector2d(half, half), Eigen::Vector2d(-half, half)}) {
+    ring.push_back(c + r * corner);
+  }
+  return make_polygon(ctx, Polygon{ring, {}});
+}
+
+// A ring without its zero-width artefacts (polyline.h), oriented; empty when all of it is one.
+Polyline clean_ring(const Polyline& ring, bool clockwise) {
+  const Polyline clean = remove_fold_backs(ring);
+  if (clean.size() < 4 || is_zero_width_ring(clean)) return {};
+  return oriented(clean, clockwise);
+}
+
+// Polygons without zero-width artefacts: each ring without its fold-backs, sliver holes dropped,
+// sliver parts dropped (their holes are slivers too). Exteriors clockwise, holes counter-clockwise.
+std::vector<Polygon> clean_parts(const std::vector<Polygon>& parts) {
+  std::vector<Polygon> out;
+  for (const Polygon& part : parts) {
+    Polygon p{clean_ring(part.exterior, true), {}};
+    if (p.exterior.empty()) continue;
+    for (const Polyline& hole : part.holes) {
+      Polyline h = clean_ring(hole, false);
+      if (!h.empty()) p.holes.push_back(std::move(h));
+    }
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
+// The parts of `polygon` (global frame) inside `patch` (global frame), moved to the ego frame,
+// holes kept, zero-width artefacts of the cut removed. An invalid polygon is repaired first
+// (geos_ops.h make_valid).
+std::vector<Polygon> cut_to_patch(const GeosContext& ctx, const Polygon& polygon, const GEOSGeometry* patch,
+                                  const Rigid3& ego_to_global) {
+  const GeomPtr g = make_valid(ctx, make_polygon(ctx, polygon).get());
+  const GeomPtr cut = intersection(ctx, g.get(), patch);
+  std::vector<Polygon> out;
+  for (const Polygon& part : extract_polygons(ctx, cut.get())) out.push_back(to_ego(part, ego_to_global));
+  return clean_parts(out);
+}
+
+// Every part's exterior, then every part's holes (MapTR's order).
+std::vector<Polyline> rings_of(std::vector<Polygon> parts) {
+  std::vector<Polyline> out;
+  for (Polygon& part : parts) out.push_back(std::move(part.exterior));
+  for (Polygon& part : parts) {
+    for (Polyline& hole : part.holes) out.push_back(std::move(hole));
+  }
+  return out;
+}
+
+// The union of clean polygons, cleaned.
+std::vector<Polygon> clean_union(const GeosContext& ctx, const std::vector<Polygon>& polygons) {
+  return clean_parts(union_polygons(ctx, polygons));
+}
+
 }  // namespace
 
 const char* class_name(int cls) {
@@ -86,59 +149,47 @@ std::vector<MapElement> build_patch_elements(const MapLayers& layers, const Rigi
   }
   const GeosContext& ctx = thread_geos_context();
   const double half = 0.5 * patch_size;
-  // Global-frame window that holds the rotated patch (+ the boundary cut margin).
-  const double reach = std::sqrt(2.0) * (half + kBoundaryCutMargin);
+  // Global-frame window that holds the rotated patch: elements whose bounds miss it are skipped.
+  const double reach = std::sqrt(2.0) * half + 1.0;
   const Eigen::Vector2d centre = ego_to_global.translation.head<2>();
   const Bounds window{(centre.array() - reach).matrix(), (centre.array() + reach).matrix()};
-
-  const GeomPtr patch = make_box(ctx, -half, -half, half, half);
+  const GeomPtr patch = global_patch(ctx, ego_to_global, half);
   std::vector<MapElement> out;
 
-  // Dividers: lines clipped as lines.
+  // Dividers: lines cut as lines.
   for (size_t i = 0; i < layers.dividers.size(); ++i) {
     const Polyline& line = layers.dividers[i];
     check_polyline(line, where + ": divider " + std::to_string(i));
     if (!overlaps(bounds_of(line), window)) continue;
-    for (Polyline& piece : clip_line(ctx, to_ego(line, ego_to_global), patch.get())) {
-      out.push_back(MapElement{kDivider, std::move(piece), false, static_cast<int>(i)});
+    for (const Polyline& piece : clip_line(ctx, line, patch.get())) {
+      out.push_back(MapElement{kDivider, to_ego(piece, ego_to_global), false, static_cast<int>(i)});
     }
   }
 
-  // Ped crossings: clipped as areas, then the union of overlapping ones (unless merged already).
-  std::vector<Polygon> crossings;
-  for (size_t i = 0; i < layers.crossings.size(); ++i) {
-    const Polygon& polygon = layers.crossings[i];
-    check_polygon(polygon, where + ": crossing " + std::to_string(i));
-    if (!overlaps(bounds_of(polygon.exterior), window)) continue;
-    for (Polyline& ring : clip_area(ctx, to_ego(polygon, ego_to_global), patch.get())) {
-      crossings.push_back(Polygon{std::move(ring), {}});
+  // The polygons of a layer cut to the patch, ego frame.
+  auto cut_layer = [&](const std::vector<Polygon>& polygons, const std::string& what) {
+    std::vector<Polygon> parts;
+    for (size_t i = 0; i < polygons.size(); ++i) {
+      check_polygon(polygons[i], where + ": " + what + " " + std::to_string(i));
+      if (!overlaps(bounds_of(polygons[i].exterior), window)) continue;
+      for (Polygon& part : cut_to_patch(ctx, polygons[i], patch.get(), ego_to_global)) parts.push_back(std::move(part));
     }
-  }
-  const std::vector<Polygon> parts = layers.crossings_merged ? std::move(crossings) : union_polygons(ctx, crossings);
-  for (const Polygon& part : parts) {
-    out.push_back(MapElement{kPedCrossing, oriented(remove_duplicates(part.exterior), true), true, -1});
-  }
+    return parts;
+  };
 
-  // Boundaries: union of the road surfaces (cut to the patch + margin first, to keep the union
-  // local), rings clipped as lines to the patch.
-  const GeomPtr cut_box = make_box(ctx, -half - kBoundaryCutMargin, -half - kBoundaryCutMargin,
-                                   half + kBoundaryCutMargin, half + kBoundaryCutMargin);
-  std::vector<Polygon> surfaces;
-  for (size_t i = 0; i < layers.road_surfaces.size(); ++i) {
-    const Polygon& polygon = layers.road_surfaces[i];
-    check_polygon(polygon, where + ": road surface " + std::to_string(i));
-    if (!overlaps(bounds_of(polygon.exterior), window)) continue;
-    const GeomPtr g = make_valid(ctx, make_polygon(ctx, to_ego(polygon, ego_to_global)).get());
-    const GeomPtr cut = intersection(ctx, g.get(), cut_box.get());
-    for (Polygon& part : extract_polygons(ctx, cut.get())) surfaces.push_back(std::move(part));
-  }
-  for (const Polygon& part : union_polygons(ctx, surfaces)) {
-    std::vector<Polyline> rings{oriented(part.exterior, true)};
-    for (const Polyline& hole : part.holes) rings.push_back(oriented(hole, false));
-    for (const Polyline& ring : rings) {
-      for (Polyline& piece : clip_line(ctx, ring, patch.get())) {
-        out.push_back(MapElement{kBoundary, std::move(piece), false, -1});
-      }
+  // Ped crossings: the union of the cut crossings (unless merged already); every ring is a crossing.
+  std::vector<Polygon> crossings = cut_layer(layers.crossings, "crossing");
+  if (!layers.crossings_merged) crossings = clean_union(ctx, crossings);
+  for (Polyline& ring : rings_of(crossings)) out.push_back(MapElement{kPedCrossing, std::move(ring), true, -1});
+
+  // Boundaries: union of the road surfaces, of the lanes, of both; rings cut as lines to the inset patch.
+  std::vector<Polygon> surfaces = clean_union(ctx, cut_layer(layers.road_surfaces, "road surface"));
+  for (Polygon& lane : clean_union(ctx, cut_layer(layers.lanes, "lane"))) surfaces.push_back(std::move(lane));
+  const double inner = half - kBoundaryInset;
+  const GeomPtr inset = make_box(ctx, -inner, -inner, inner, inner);
+  for (const Polyline& ring : rings_of(clean_union(ctx, surfaces))) {
+    for (Polyline& piece : clip_line(ctx, ring, inset.get())) {
+      out.push_back(MapElement{kBoundary, std::move(piece), false, -1});
     }
   }
   return out;

@@ -43,6 +43,62 @@ Polyline remove_duplicates(const Polyline& line, double tol) {
   return out;
 }
 
+namespace {
+
+// True when the path a -> b -> c turns back at b: c lies within `tol` of the line through a and b,
+// on the side of b that a is on (the direction reverses).
+bool folds_back(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c, double tol) {
+  const Eigen::Vector2d u = b - a, v = c - b;
+  const double length = u.norm();
+  if (length == 0) return false;
+  const double off_line = std::abs(u.x() * v.y() - u.y() * v.x()) / length;
+  return u.dot(v) < 0 && off_line <= tol;
+}
+
+// The linear pass: each point, after popping the kept points it makes fold back or duplicates.
+Polyline without_folds(const Polyline& line, double tol) {
+  Polyline out;
+  out.reserve(line.size());
+  for (const Eigen::Vector2d& p : line) {
+    bool duplicate = !out.empty() && (p - out.back()).norm() <= tol;
+    while (!duplicate && out.size() >= 2 && folds_back(out[out.size() - 2], out.back(), p, tol)) {
+      out.pop_back();
+      duplicate = (p - out.back()).norm() <= tol;
+    }
+    if (!duplicate) out.push_back(p);
+  }
+  return out;
+}
+
+}  // namespace
+
+Polyline remove_fold_backs(const Polyline& line, double tol) {
+  if (!is_closed(line, 0.0)) return without_folds(line, tol);
+  Polyline ring = without_folds(Polyline(line.begin(), line.end() - 1), tol);
+  // The junction of the cyclic sequence: the last point against the first, the first against the
+  // last and the second.
+  bool changed = true;
+  while (changed && ring.size() >= 3) {
+    changed = false;
+    const size_t n = ring.size();
+    if ((ring[n - 1] - ring[0]).norm() <= tol || folds_back(ring[n - 2], ring[n - 1], ring[0], tol)) {
+      ring.pop_back();
+      changed = true;
+    } else if (folds_back(ring[n - 1], ring[0], ring[1], tol)) {
+      ring.erase(ring.begin());
+      changed = true;
+    }
+  }
+  if (!ring.empty()) ring.push_back(ring.front());
+  return ring;
+}
+
+bool is_zero_width_ring(const Polyline& ring, double tol) {
+  const Polyline closed = close_ring(ring);
+  const double perimeter = polyline_length(closed);
+  return perimeter == 0 || 2.0 * std::abs(signed_area(closed)) < tol * perimeter;
+}
+
 Polyline close_ring(const Polyline& ring) {
   Polyline out = ring;
   if (!out.empty() && out.front() != out.back()) out.push_back(out.front());

@@ -44,6 +44,24 @@ Polyline close_ring(const Polyline& ring);
 // right-handed x/y frame: ego, view, global).
 double signed_area(const Polyline& ring);
 
+// Zero-width artefacts, as unions of polygons that meet along a seam leave them (gaps and overlaps
+// of ~1e-12 m; docs/gt_pipeline.md, "Zero-width artefacts"). kZeroWidth is the tolerance: 1 mm, far
+// below any map's precision (nuScenes and AV2 maps are drawn to centimetres) and far above the
+// seams' widths, so no drawn feature is touched.
+constexpr double kZeroWidth = 1e-3;  // m
+
+// `line` without its fold-backs: a vertex where the line turns back along itself (the next point
+// lies within `tol` of the line through the vertex and the point before it, and the direction
+// reverses) is removed, and so is a point within `tol` of the point kept before it, repeatedly,
+// so an excursion out and back along one path vanishes. A closed ring (first point repeated last)
+// is treated cyclically and stays closed (its start vertex may move); an open line keeps its first
+// point. The result may have fewer than 2 (line) or 4 (ring) points when all of it was a fold.
+Polyline remove_fold_backs(const Polyline& line, double tol = kZeroWidth);
+
+// True when a ring (closed or not) is narrower than `tol` on average, 2 |area| / perimeter < tol:
+// a sliver gap or overlap between neighbouring polygons, not a drawn area.
+bool is_zero_width_ring(const Polyline& ring, double tol = kZeroWidth);
+
 // The points in reverse order.
 Polyline reversed(const Polyline& line);
 

@@ -1,5 +1,6 @@
 flexmap_test(geometry
   test_transform.cpp
+  test_patch_frame.cpp
   test_camera.cpp
   test_polyline.cpp
   test_geos_context.cpp

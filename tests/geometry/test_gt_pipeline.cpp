@@ -54,12 +54,17 @@ TEST_CASE("step 2: a crossing polygon cut by the FOV edge stays a closed ring", 
   CHECK(is_closed(fov[0].points));
   CHECK(std::abs(signed_area(fov[0].points)) == Approx(14).margin(kTol));
   for (const auto& p : fov[0].points) CHECK(p.y() <= p.x() + kTol);
-  // Through the whole of steps 2-4: closed, clockwise, 14 m^2, resampled to 20 points with the
-  // first repeated last.
+  // Through the whole of steps 2-4: closed, 14 m^2, the input ring's orientation (counter-
+  // clockwise here, as a crossing hole; reversed, clockwise, as an exterior), resampled to 20
+  // points with the first repeated last.
+  const std::vector<MapElement> cw{{kPedCrossing, reversed(in[0].points), true, -1}};
+  const std::vector<ViewElement> view_cw = ego_elements_to_view(cw, front_camera(), GtOptions());
+  REQUIRE(view_cw.size() == 1);
+  CHECK(signed_area(view_cw[0].points) == Approx(-14).margin(kTol));
   std::vector<ViewElement> view = ego_elements_to_view(in, front_camera(), GtOptions());
   REQUIRE(view.size() == 1);
   CHECK(view[0].closed);
-  CHECK(signed_area(view[0].points) == Approx(-14).margin(kTol));
+  CHECK(signed_area(view[0].points) == Approx(14).margin(kTol));
   resample_elements(view, 20);
   REQUIRE(view[0].points.size() == 20);
   CHECK((view[0].points.front() - view[0].points.back()).norm() < kTol);

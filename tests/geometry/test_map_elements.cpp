@@ -2,6 +2,7 @@
 #include <cmath>
 
 #include "flexmap/core/error.h"
+#include "flexmap/geometry/geos_ops.h"
 #include "flexmap/geometry/map_elements.h"
 #include "support/catch.h"
 
@@ -93,16 +94,64 @@ TEST_CASE("step 1: the patch edge never becomes a boundary", "[geometry][map]") 
   layers.road_surfaces.push_back({to_global({{-10, -5}, {40, -5}, {40, 5}, {-10, 5}}), {}});
   layers.road_surfaces.push_back({to_global({{30, -5}, {100, -5}, {100, 5}, {30, 5}}), {}});
   const auto boundaries = of_class(build_patch_elements(layers, kPose, 120.0), kBoundary);
-  // One piece: (60, 5) -> (-10, 5) -> (-10, -5) -> (60, -5) in some rotation; 70 + 10 + 70 m.
+  // One piece: (59.8, 5) -> (-10, 5) -> (-10, -5) -> (59.8, -5): the rings are cut at
+  // kBoundaryInset inside the patch (MapTR's local_patch); 69.8 + 10 + 69.8 m.
   REQUIRE(boundaries.size() == 1);
   const Polyline& b = boundaries[0].points;
-  CHECK(polyline_length(b) == Approx(150).margin(kTol));
-  CHECK(std::abs(b.front().x() - 60) < kTol);
-  CHECK(std::abs(b.back().x() - 60) < kTol);
-  // No segment runs along the cut x = 60.
+  const double edge = 60 - kBoundaryInset;
+  CHECK(polyline_length(b) == Approx(2 * (edge + 10) + 10).margin(1e-9));
+  CHECK(std::abs(b.front().x() - edge) < 1e-9);
+  CHECK(std::abs(b.back().x() - edge) < 1e-9);
+  // No segment runs along the cut.
   for (size_t i = 1; i < b.size(); ++i) {
-    CHECK_FALSE((std::abs(b[i].x() - 60) < kTol && std::abs(b[i - 1].x() - 60) < kTol));
+    CHECK_FALSE((std::abs(b[i].x() - edge) < 1e-9 && std::abs(b[i - 1].x() - edge) < 1e-9));
   }
+}
+
+TEST_CASE("step 1: crossings that enclose a hole give the hole as a crossing too (MapTR)", "[geometry][map]") {
+  // Four crossings around a junction, overlapping at the corners: their union is a frame
+  // [10, 30] x [-10, 10] with the hole [14, 26] x [-6, 6].
+  MapLayers layers;
+  layers.crossings.push_back({to_global({{10, -10}, {30, -10}, {30, -6}, {10, -6}}), {}});
+  layers.crossings.push_back({to_global({{10, 6}, {30, 6}, {30, 10}, {10, 10}}), {}});
+  layers.crossings.push_back({to_global({{10, -10}, {14, -10}, {14, 10}, {10, 10}}), {}});
+  layers.crossings.push_back({to_global({{26, -10}, {30, -10}, {30, 10}, {26, 10}}), {}});
+  const auto crossings = of_class(build_patch_elements(layers, kPose, 120.0), kPedCrossing);
+  REQUIRE(crossings.size() == 2);
+  CHECK(crossings[0].area);
+  CHECK(crossings[1].area);
+  CHECK(signed_area(crossings[0].points) == Approx(-400).margin(1e-9));  // exterior, clockwise
+  CHECK(signed_area(crossings[1].points) == Approx(144).margin(1e-9));   // hole, counter-clockwise
+  CHECK(polyline_length(crossings[1].points) == Approx(48).margin(1e-9));
+}
+
+TEST_CASE("step 1: road polygons meeting along seams leave no zero-width artefacts", "[geometry][map]") {
+  // Two road segments side by side, x in [-10, 0] and [0, 10], y in [-6, 6], whose shared edge is
+  // off by 1e-12 m in two places, as real maps' seams are: a gap open at the kerb for 0.05 m and a
+  // closed gap 2 m long. A lane covers the lower half exactly.
+  constexpr double e = 1e-12;
+  const Polygon a{{{-10, -6}, {0, -6}, {0, 6}, {-10, 6}}, {}};
+  const Polygon b{{{0, -6}, {10, -6}, {10, 6}, {e, 6}, {0, 5.95}, {0, 1}, {e, 0}, {0, -1}}, {}};
+  // GEOS's union alone leaves both artefacts: the kerb folds back 0.05 m into the seam, and the
+  // closed gap is a sliver hole.
+  const std::vector<Polygon> raw = union_polygons(thread_geos_context(), {a, b});
+  REQUIRE(raw.size() == 1);
+  REQUIRE(raw[0].holes.size() == 1);
+  CHECK(is_zero_width_ring(raw[0].holes[0]));
+  CHECK(remove_fold_backs(raw[0].exterior).size() < raw[0].exterior.size());
+  MapLayers layers;
+  layers.road_surfaces.push_back({to_global(a.exterior), {}});
+  layers.road_surfaces.push_back({to_global(b.exterior), {}});
+  layers.lanes.push_back({to_global({{-10, -6}, {10, -6}, {10, 0}, {-10, 0}}), {}});
+  const auto boundaries = of_class(build_patch_elements(layers, kPose, 120.0), kBoundary);
+  // One loop around the road, 2 * (20 + 12) m, with nothing turning back on itself.
+  REQUIRE(boundaries.size() == 1);
+  const Polyline& loop = boundaries[0].points;
+  CHECK(is_closed(loop));
+  CHECK(polyline_length(loop) == Approx(64).margin(1e-6));
+  CHECK(signed_area(loop) == Approx(-240).margin(1e-6));
+  CHECK(remove_fold_backs(loop).size() == loop.size());
+  for (size_t i = 1; i < loop.size(); ++i) CHECK((loop[i] - loop[i - 1]).norm() > kZeroWidth);
 }
 
 TEST_CASE("step 1: bad input throws flexmap::Error with context", "[geometry][map]") {

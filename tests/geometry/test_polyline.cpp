@@ -78,3 +78,38 @@ TEST_CASE("transform_points rotates every point", "[geometry][polyline]") {
   CHECK((r[0] - Eigen::Vector2d(0, 1)).norm() < kTol);
   CHECK((r[1] - Eigen::Vector2d(-2, 0)).norm() < kTol);
 }
+
+TEST_CASE("fold-backs are taken out of lines and rings", "[geometry][polyline]") {
+  // A line that runs out 0.05 m along its way and back (a seam's excursion), with a repeated point.
+  const Polyline spike{{0, 0}, {1, 0}, {1.05, 1e-12}, {1, 0}, {2, 0}};
+  const Polyline clean = remove_fold_backs(spike);
+  REQUIRE(clean.size() == 3);
+  CHECK((clean[1] - Eigen::Vector2d(1, 0)).norm() < 1e-12);
+  CHECK(clean.back() == Eigen::Vector2d(2, 0));
+  // Nested: out to x = 3 in three steps and back to x = 0.5 in two, then on: 0 -> 0.5 -> on.
+  const Polyline nested{{0, 0}, {1, 0}, {2, 1e-13}, {3, 0}, {1.5, -1e-13}, {0.5, 0}, {0.5, 4}};
+  const Polyline n2 = remove_fold_backs(nested);
+  REQUIRE(n2.size() == 3);
+  CHECK(n2[1] == Eigen::Vector2d(0.5, 0));
+  CHECK(n2[2] == Eigen::Vector2d(0.5, 4));
+  // Back past the start: 0 -> 2 -> -1 is the line 0 -> -1.
+  const Polyline past = remove_fold_backs({{0, 0}, {2, 0}, {-1, 1e-13}});
+  REQUIRE(past.size() == 2);
+  CHECK(past[1] == Eigen::Vector2d(-1, 1e-13));
+  // A sharp but real corner (0.02 m wide after 10 m) stays.
+  const Polyline corner{{0, 0}, {10, 0}, {0, 0.02}};
+  CHECK(remove_fold_backs(corner).size() == 3);
+  // A ring whose spike sits at its start vertex: the start moves, the ring stays closed.
+  const Polyline ring{{0, 0}, {-0.05, 1e-12}, {0, 0}, {4, 0}, {4, 3}, {0, 3}, {0, 0}};
+  const Polyline r = remove_fold_backs(ring);
+  REQUIRE(r.size() == 5);
+  CHECK(is_closed(r));
+  CHECK(std::abs(signed_area(r)) == Approx(12).margin(1e-9));
+  for (size_t i = 1; i < r.size(); ++i) CHECK((r[i] - r[i - 1]).norm() > 1);
+  // A sliver ring (a seam's gap) folds down to nothing.
+  const Polyline sliver{{0, 0}, {5, 1e-12}, {10, 0}, {5, -1e-12}, {0, 0}};
+  CHECK(remove_fold_backs(sliver).size() < 4);
+  CHECK(is_zero_width_ring(sliver));
+  CHECK(is_zero_width_ring({{0, 0}, {10, 0}, {10, 0.0005}, {0, 0.0005}}));    // 0.5 mm wide
+  CHECK_FALSE(is_zero_width_ring({{0, 0}, {10, 0}, {10, 0.01}, {0, 0.01}}));  // 1 cm wide
+}

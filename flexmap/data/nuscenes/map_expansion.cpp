@@ -276,11 +276,9 @@ LocationMap LocationMap::load(const std::string& path, int threads) {
     }
   }
   for (const auto& ref : raw.ped_crossing) add_polygon(ref, "ped_crossing", map.layers_.crossings, map.crossing_boxes_);
-  for (const auto* layer : {&raw.road_segment, &raw.lane}) {
-    for (const auto& ref : *layer) {
-      add_polygon(ref, layer == &raw.lane ? "lane" : "road_segment", map.layers_.road_surfaces, map.surface_boxes_);
-    }
-  }
+  for (const auto& ref : raw.road_segment)
+    add_polygon(ref, "road_segment", map.layers_.road_surfaces, map.surface_boxes_);
+  for (const auto& ref : raw.lane) add_polygon(ref, "lane", map.layers_.lanes, map.lane_boxes_);
   map.invalid_polygons_ = invalid;
   if (invalid > 0) spdlog::info("{}: {} invalid polygons left out (as MapTR does)", path, invalid);
   return map;
@@ -296,6 +294,9 @@ geometry::MapLayers LocationMap::query(const Box& region) const {
   }
   for (size_t i = 0; i < layers_.road_surfaces.size(); ++i) {
     if (surface_boxes_[i].intersects(region)) out.road_surfaces.push_back(layers_.road_surfaces[i]);
+  }
+  for (size_t i = 0; i < layers_.lanes.size(); ++i) {
+    if (lane_boxes_[i].intersects(region)) out.lanes.push_back(layers_.lanes[i]);
   }
   return out;
 }

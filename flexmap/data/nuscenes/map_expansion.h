@@ -3,8 +3,8 @@
 // the GT pipeline's map layers as MapTR extracts its three classes (docs/datasets.md):
 //   dividers      every road_divider and lane_divider line, each its own element;
 //   crossings     the ped_crossing polygons (unioned later, in the pipeline);
-//   road surfaces the road_segment and the lane polygons, holes included; the pipeline unites them
-//                 and cuts the union's exterior and hole rings into boundaries.
+//   road surfaces the road_segment polygons, and lanes the lane polygons, holes included; the
+//                 pipeline unites each layer, then both, and cuts the union's rings into boundaries.
 // As MapTR's map explorer, a polygon that is not valid (shapely's is_valid: self-intersecting,
 // degenerate) is left out, and, as the devkit's extract_polygon, so are empty holes.
 // drivable_area is not used (MapTR does not), nor road_block (unreliable in two locations).
@@ -43,7 +43,7 @@ class LocationMap {
  private:
   std::string version_;
   geometry::MapLayers layers_;
-  std::vector<Box> divider_boxes_, crossing_boxes_, surface_boxes_;
+  std::vector<Box> divider_boxes_, crossing_boxes_, surface_boxes_, lane_boxes_;
   int64_t invalid_polygons_ = 0;
 };
 

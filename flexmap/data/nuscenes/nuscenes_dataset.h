@@ -5,8 +5,8 @@
 // and reads or builds the split's GT cache; a sample is built from them as every cached-GT
 // dataset's is (cached_gt_dataset.h).
 //
-// Frames: a sample's ego frame (Sample::ego_to_global) is its LIDAR_TOP ego pose moved to the
-// ground point under the LiDAR (nuscenes_index.h); CameraView::camera.cam_to_ego maps into it
+// Frames: a sample's ego frame (Sample::ego_to_global) is MapTR's patch frame at its LIDAR_TOP key
+// frame (nuscenes_index.h, geometry/patch_frame.h); CameraView::camera.cam_to_ego maps into it
 // through the camera's own ego pose at its own timestamp (CameraView::ego_to_global).
 #include <memory>
 #include <string>

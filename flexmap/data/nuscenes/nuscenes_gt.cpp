@@ -13,12 +13,13 @@ namespace flexmap::data::nuscenes {
 namespace {
 
 // Bumped whenever the extraction (map_expansion.cpp, map_elements.cpp) changes its output.
-constexpr uint64_t kExtractionVersion = 2;  // 2: invalid polygons and empty holes left out
+// 2: invalid polygons and empty holes left out; 3: MapTR's order of operations, crossing holes,
+// zero-width artefacts removed.
+constexpr uint64_t kExtractionVersion = 3;
 
-// The global-frame box around a sample that holds its patch at any rotation, with the margin
-// the boundary cut uses (map_elements.h).
+// The global-frame box around a sample that holds its patch at any rotation (with 1 m to spare).
 Box patch_box(const geometry::Rigid3& reference_to_global, double patch_size) {
-  const double r = patch_size * 0.5 * std::sqrt(2.0) + geometry::kBoundaryCutMargin + 1.0;
+  const double r = patch_size * 0.5 * std::sqrt(2.0) + 1.0;
   const Eigen::Vector2d c = reference_to_global.translation.head<2>();
   return {c - Eigen::Vector2d(r, r), c + Eigen::Vector2d(r, r)};
 }

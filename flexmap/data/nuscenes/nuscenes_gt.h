@@ -1,6 +1,6 @@
 #pragma once
 // The GT cache of a nuScenes split (gt_cache.h): per sample the patch elements around its
-// reference frame (the ground point under LIDAR_TOP), from the map expansion of its scene's
+// reference frame (MapTR's patch frame at LIDAR_TOP), from the map expansion of its scene's
 // location. Built on `threads` threads with a progress bar, written atomically, and reused while
 // its stamp matches.
 #include <memory>

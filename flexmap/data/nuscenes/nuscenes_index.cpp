@@ -5,6 +5,7 @@
 #include <unordered_set>
 
 #include "flexmap/core/error.h"
+#include "flexmap/geometry/patch_frame.h"
 
 namespace flexmap::data::nuscenes {
 namespace {
@@ -83,8 +84,7 @@ class Indexer {
     } else {
       const auto& calib = t_.calibrated_sensors[static_cast<size_t>(
           lookup(t_.calibrated_sensor_index, lidar->second->calibrated_sensor))];
-      const Eigen::Vector3d ground(calib.sensor_to_ego.translation.x(), calib.sensor_to_ego.translation.y(), 0.0);
-      out.reference_to_global = lidar_ego * geometry::Rigid3{Eigen::Matrix3d::Identity(), ground};
+      out.reference_to_global = geometry::lidar_patch_frame(lidar_ego, calib.sensor_to_ego);
       out.lidar_filename = lidar->second->filename;
     }
     for (const auto& ch : out_.channels) {

@@ -1,9 +1,10 @@
 #pragma once
 // The samples of one split, resolved through the tables (docs/datasets.md, "Frames"):
 //   - scenes in the split list's order, each followed from first_sample_token along `next`;
-//   - per sample its LIDAR_TOP key frame: the ego pose at the LiDAR's timestamp, moved to the
-//     ground point under the LiDAR, is the sample's reference frame (the GT's ego, the view
-//     frames' origin; MapTR's patch centre lidar2global);
+//   - per sample its LIDAR_TOP key frame: the ego pose at the LiDAR's timestamp and the LiDAR's
+//     calibration give the sample's reference frame, where MapTR centres and turns its map patch
+//     (geometry/patch_frame.h: lidar2global's x, y and yaw); it is the GT's ego frame and the view
+//     frames' origin;
 //   - per configured camera channel its key frame: the image file, its size, the intrinsics and
 //     camera -> reference, composed through the ego pose at the camera's own timestamp
 //     (ref_to_global^-1 * ego_to_global(t_cam) * cam_to_ego), as the devkit does.

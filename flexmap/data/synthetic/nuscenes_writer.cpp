@@ -13,6 +13,7 @@
 #include "flexmap/core/progress.h"
 #include "flexmap/core/random.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
+#include "flexmap/geometry/patch_frame.h"
 
 namespace flexmap::data::synthetic {
 namespace {
@@ -105,9 +106,11 @@ geometry::Rigid3 lidar_to_ego() {
                                            {kLidarTranslation[0], kLidarTranslation[1], kLidarTranslation[2]});
 }
 
-// The shift from the reference frame (ground point under the LiDAR) to the vehicle's ego frame.
+// The reference frame (the reader's, geometry/patch_frame.h) in the vehicle's ego frame: the
+// ground point under the LiDAR, turned by the LiDAR's yaw error (its yaw + 90 degrees). The poses
+// are level, so it is the same for every sample.
 geometry::Rigid3 reference_to_vehicle() {
-  return {Eigen::Matrix3d::Identity(), Eigen::Vector3d(kLidarTranslation[0], kLidarTranslation[1], 0.0)};
+  return geometry::lidar_patch_frame(geometry::Rigid3::identity(), lidar_to_ego());
 }
 
 // A small LIDAR_TOP point cloud (nuScenes .pcd.bin: float32 x, y, z, intensity, ring per point):

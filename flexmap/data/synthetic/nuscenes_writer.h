@@ -17,9 +17,10 @@
 // images, poses and calibrations are those of SyntheticDataset, so a reader of these files
 // reproduces the on-the-fly samples.
 // Frames as in nuScenes: the ego pose is the vehicle's (rear axle); LIDAR_TOP sits kLidarTranslation
-// ahead of it and up, rotated as on the real car. The synthetic world's ego frame is the ground
-// point under the LiDAR (the reference frame the reader reconstructs), so the written ego pose is
-// the synthetic one moved back by the LiDAR's x, y, and the cameras' calibrations forward by it.
+// ahead of it and up, rotated as on the real car. The synthetic world's ego frame is the reference
+// frame the reader reconstructs (geometry/patch_frame.h: the ground point under the LiDAR, turned by
+// the LiDAR's yaw error of 0.12 degrees), so the written ego pose is the synthetic one moved back by
+// that frame, and the cameras' calibrations forward by it.
 #include <cstdint>
 #include <string>
 

@@ -81,7 +81,7 @@ TEST_CASE("the AV2 reader reproduces the generator's poses, intrinsics, images a
     CHECK(dividers.points > 1000);
     CHECK(dividers.over == 0);
     CHECK(crossings.over == 0);
-    CHECK(boundaries.over * 100 <= 6 * boundaries.points);  // measured: docs/experiments/dataset_speed.md
+    CHECK(boundaries.over == 0);  // zero-width artefacts removed (docs/gt_pipeline.md); measured 0 of 3,556
     WARN("split " << split_name(split) << ": dividers " << dividers.over << "/" << dividers.points << " > 0.2 m (worst "
                   << dividers.worst << "), crossings " << crossings.over << "/" << crossings.points
                   << " > 1e-3 m, boundaries " << boundaries.over << "/" << boundaries.points << " > 1e-3 m (worst "

@@ -66,14 +66,15 @@ TEST_CASE("the map expansion gives MapTR's layers", "[data][nuscenes]") {
   CHECK(l.dividers[1].front().x() == 0);
   REQUIRE(l.crossings.size() == 1);
   CHECK(l.crossings[0].exterior.size() == 4);  // closed: first point repeated
-  REQUIRE(l.road_surfaces.size() == 2);        // road_segment, then lane; not drivable_area or road_block
+  REQUIRE(l.road_surfaces.size() == 1);        // road_segment; not drivable_area or road_block
   CHECK(l.road_surfaces[0].holes.size() == 1);
   CHECK(l.road_surfaces[0].holes[0].size() == 5);
-  CHECK(l.road_surfaces[1].exterior.size() == 4);
+  REQUIRE(l.lanes.size() == 1);  // lane, a layer of its own (unioned on its own first, as MapTR)
+  CHECK(l.lanes[0].exterior.size() == 4);
   // The query keeps what meets the box.
   const auto near = map.query({{-1, -1}, {5, 5}});
   CHECK(near.dividers.size() == 1);
-  CHECK(near.road_surfaces.size() == 1);
+  CHECK(near.road_surfaces.size() + near.lanes.size() == 1);
   CHECK(near.crossings.empty());
   CHECK(map.query({{50, 50}, {60, 60}}).dividers.empty());
   fs::remove_all(dir);
@@ -89,7 +90,8 @@ TEST_CASE("invalid polygons and empty holes are left out, as MapTR and the devki
   m["polygon"][0]["holes"].push_back({{"node_tokens", json::array()}});
   const auto map = LocationMap::load(write_map(dir, m));
   CHECK(map.invalid_polygons() == 1);
-  REQUIRE(map.layers().road_surfaces.size() == 2);  // the segment and the valid lane
+  REQUIRE(map.layers().road_surfaces.size() == 1);  // the segment
+  REQUIRE(map.layers().lanes.size() == 1);          // and the valid lane
   CHECK(map.layers().road_surfaces[0].holes.size() == 1);
   fs::remove_all(dir);
 }
@@ -102,8 +104,9 @@ TEST_CASE("the map expansion of the synthetic world reads back with every layer"
   const auto map = LocationMap::load(write_map(dir, data::synthetic::map_expansion_json(scene.network, "x")));
   CHECK(map.layers().dividers.size() == scene.layers.dividers.size());
   CHECK(map.layers().crossings.size() == scene.layers.crossings.size());
-  // road_segment and lane polygons: the road surfaces plus one polygon per lane, all valid.
-  CHECK(map.layers().road_surfaces.size() > scene.layers.road_surfaces.size());
+  // road_segment polygons: the road surfaces; lane polygons: one per lane; all valid.
+  CHECK(map.layers().road_surfaces.size() == scene.layers.road_surfaces.size());
+  CHECK(map.layers().lanes.size() > scene.layers.road_surfaces.size());
   CHECK(map.invalid_polygons() == 0);
   fs::remove_all(dir);
 }

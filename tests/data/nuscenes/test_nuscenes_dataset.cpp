@@ -104,11 +104,12 @@ TEST_CASE("the nuScenes reader reproduces the generator's poses, intrinsics, ima
     }
     INFO("worst mean abs difference " << worst_mean << ", worst pixel " << worst_image
                                       << "; views with the same pieces " << same << " of " << views);
-    CHECK(worst_mean < 4.0);        // of 255 (measured: docs/experiments/dataset_speed.md)
-    CHECK(same * 10 >= views * 8);  // measured: 32 of 36 (train) and 18 of 18 (val)
-    // GT geometry to 1e-3 m; beyond it only the grazing fragments (measured: docs/experiments/dataset_speed.md).
-    CHECK(agreement.over * 100 <= agreement.points);
-    CHECK(agreement.worst < world.gt().min_piece_length());
+    CHECK(worst_mean < 4.0);  // of 255 (measured: docs/experiments/dataset_speed.md)
+    // The road_segment + lane unions of the copy against the road surfaces alone: the same GT once
+    // the seams' zero-width artefacts are gone (measured: 36 of 36 and 18 of 18 views, worst 1.5e-13 m).
+    CHECK(same == views);
+    CHECK(agreement.over == 0);
+    CHECK(agreement.worst < 1e-9);
     WARN("split " << split_name(split) << ": " << agreement.over << " of " << agreement.points
                   << " GT vertices farther than 1e-3 m from the other side's, worst " << agreement.worst << " m");
     WARN("split " << split_name(split) << ": worst mean abs image difference " << worst_mean << ", worst pixel "
@@ -132,7 +133,7 @@ TEST_CASE("the nuScenes reader goes through the dataset factory with data.datase
   CHECK_THROWS_WITH(dataset->sample(0, r), Catch::Contains("CAM_NOPE") && Catch::Contains(dataset->token(0)));
 }
 
-TEST_CASE("the sample's ego frame is the ground point under LIDAR_TOP, camera extrinsics go through their own ego pose",
+TEST_CASE("the sample's ego frame is MapTR's patch frame at LIDAR_TOP, camera extrinsics go through their own ego pose",
           "[data][nuscenes]") {
   const auto world = testing::nuscenes_world_options();
   const std::string root = testing::write_nuscenes_copy("nuscenes_frames", world, 392, 224);
@@ -142,7 +143,8 @@ TEST_CASE("the sample's ego frame is the ground point under LIDAR_TOP, camera ex
   request.with_images = false;
   const Sample before = nuscenes::NuscenesDataset(options, Split::kVal, false).sample(1, request);
 
-  // The written ego pose is the vehicle's: the reference lies kLidarTranslation x, y ahead of it.
+  // The written ego pose is the vehicle's: the reference lies kLidarTranslation x, y ahead of it,
+  // turned by the LiDAR's yaw error.
   auto poses = testing::read_json_file(tables + "ego_pose.json");
   auto sd = testing::read_json_file(tables + "sample_data.json");
   auto calib = testing::read_json_file(tables + "calibrated_sensor.json");
@@ -158,13 +160,18 @@ TEST_CASE("the sample's ego frame is the ground point under LIDAR_TOP, camera ex
   }
   REQUIRE(!lidar_pose.empty());
   REQUIRE(!front_pose.empty());
+  Eigen::Vector3d forward = Eigen::Vector3d::Zero();  // the vehicle's x axis, global frame
   for (const auto& p : poses) {
     if (p["token"] != lidar_pose) continue;
-    const Eigen::Vector3d vehicle(p["translation"][0], p["translation"][1], p["translation"][2]);
-    const Eigen::Vector3d ahead = before.ego_to_global.rotation *
-                                  Eigen::Vector3d(synthetic::kLidarTranslation[0], synthetic::kLidarTranslation[1], 0);
-    CHECK((vehicle + ahead - before.ego_to_global.translation).norm() < 1e-9);
+    const auto vehicle = geometry::Rigid3::from_lists(p["rotation"], p["translation"]);
+    const Eigen::Vector3d ahead =
+        vehicle.rotation * Eigen::Vector3d(synthetic::kLidarTranslation[0], synthetic::kLidarTranslation[1], 0);
+    CHECK((vehicle.translation + ahead - before.ego_to_global.translation).norm() < 1e-9);
+    forward = vehicle.rotation.col(0);
+    const double yaw_error = geometry::wrap_angle(before.ego_to_global.yaw() - vehicle.yaw());
+    CHECK(yaw_error * 180 / M_PI == Approx(0.1165).margin(1e-4));
   }
+  REQUIRE(forward.norm() > 0.5);
 
   SECTION("moving LIDAR_TOP 1 m forward on the car moves the reference frame and the GT 1 m") {
     const auto old_patch = nuscenes::NuscenesDataset(options, Split::kVal, false).gt_cache().elements(1);
@@ -173,20 +180,20 @@ TEST_CASE("the sample's ego frame is the ground point under LIDAR_TOP, camera ex
     }
     testing::write_json_file(tables + "calibrated_sensor.json", calib);
     const Sample after = nuscenes::NuscenesDataset(options, Split::kVal, false).sample(1, request);
-    const Eigen::Vector3d forward = before.ego_to_global.rotation.col(0);
     CHECK((after.ego_to_global.translation - before.ego_to_global.translation - forward).norm() < 1e-9);
-    // The camera moved 1 m back relative to the reference.
+    // The camera moved 1 m back relative to the reference (along the car's x, seen from the reference).
+    const Eigen::Vector3d shift = before.ego_to_global.rotation.transpose() * forward;
     REQUIRE(before.views[0].name == "CAM_FRONT");
-    CHECK((after.views[0].camera.cam_to_ego.translation - before.views[0].camera.cam_to_ego.translation +
-           Eigen::Vector3d(1, 0, 0))
-              .norm() < 1e-9);
+    CHECK(
+        (after.views[0].camera.cam_to_ego.translation - before.views[0].camera.cam_to_ego.translation + shift).norm() <
+        1e-9);
     // The same map, 1 m further back in the new frame: every vertex of the old patch elements
     // (away from the patch edge, where the cut moves) lies on a new one of its class, 1 m back.
     const auto new_patch = nuscenes::NuscenesDataset(options, Split::kVal, false).gt_cache().elements(1);
     size_t checked = 0;
     for (const auto& e : old_patch) {
       for (const auto& p : e.points) {
-        const Eigen::Vector2d q = p - Eigen::Vector2d(1, 0);
+        const Eigen::Vector2d q = p - shift.head<2>();
         if (q.cwiseAbs().maxCoeff() > 55) continue;
         double best = 1e9;
         for (const auto& f : new_patch) {

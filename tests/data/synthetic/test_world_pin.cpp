@@ -77,7 +77,7 @@ TEST_CASE("the shipped smoke world is pinned: images and GT of four samples", "[
   const SyntheticDataset train(options.data(), Split::kTrain), val(options.data(), Split::kVal);
   const std::vector<SampleHash> got = {sample_hash(train, 0), sample_hash(train, 1), sample_hash(train, 977),
                                        sample_hash(val, 5)};
-  const std::vector<uint64_t> content = {4589196456043029664ull, 15786740196695839966ull, 13789444587904348536ull,
+  const std::vector<uint64_t> content = {3469139985262087405ull, 11837846246446634356ull, 13789444587904348536ull,
                                          7385307244183935537ull};
   const std::vector<uint64_t> pixels = {225832642261503913ull, 2787645857912343761ull, 7810382133657075383ull,
                                         10008176853898795599ull};
@@ -123,7 +123,7 @@ TEST_CASE("the nuScenes writer's files are pinned for a small world", "[data][sy
   INFO(files.size() << " files (" << jpegs << " JPEG), content " << content.h << "ull, pixels " << pixels.h << "ull");
   CHECK(files.size() == 53u);  // 1600 x 900 images and a LIDAR_TOP point cloud per sample since the reader landed
   CHECK(jpegs == 30);          // 5 samples x 6 cameras
-  CHECK(content.h == 13519282716279970472ull);
+  CHECK(content.h == 17856673665259390274ull);
   CHECK(pixels.h == 11462980250523126989ull);
   fs::remove_all(root);
 }
