@@ -3,7 +3,8 @@
 //     (a) runs on several processes too: --nproc N on this host, or under torchrun / srun; the
 //     ranks predict disjoint shares of the samples and rank 0 scores them (docs/distributed.md).
 //   flexmap_eval --config C --predictions P --ground-truth G [--configs front,all6] [--vis N]  (b), (c)
-// P may hold view-frame predictions or an external method's ego-frame ones (meta.frame "ego").
+// P may hold view-frame predictions, an external method's ego-frame ones (meta.frame "ego") or
+// MapTR's nuscmap_results.json (evaluation/maptr_results.h).
 // Writes metrics.json, metrics.md, <config>/metrics.json and vis/ into the work dir (docs/evaluation.md).
 #include <cstdio>
 #include <filesystem>
@@ -19,6 +20,7 @@
 #include "flexmap/evaluation/drawing.h"
 #include "flexmap/evaluation/ego_predictions.h"
 #include "flexmap/evaluation/evaluator.h"
+#include "flexmap/evaluation/maptr_results.h"
 #include "flexmap/evaluation/pictures.h"
 #include "flexmap/evaluation/report.h"
 #include "flexmap/evaluation/result_file.h"
@@ -126,15 +128,20 @@ int run_eval(AppContext& ctx) {
   ReadSettings read;
   read.num_threads = static_cast<int>(eval.num_threads());
   const ResultFile gt = read_result_file(*gt_path, FileKind::kGroundTruth, read);
-  const bool ego = read_result_meta(*pred_path, FileKind::kPredictions).frame == CoordinateFrame::kEgo;
+  const PredictionFormat format = prediction_format(*pred_path);
+  const bool maptr = format == PredictionFormat::kMapTR;
+  const bool ego = maptr || read_result_meta(*pred_path, FileKind::kPredictions).frame == CoordinateFrame::kEgo;
   // View-frame predictions are streamed through the matching (only what mIoU and the pictures
-  // draw is kept); ego-frame ones are read whole, moved to the view frames and written out.
+  // draw is kept); ego-frame ones (MapTR's file included) are read whole, moved to the view frames
+  // and written out.
   ResultFile pred;
   EvalResult result;
   if (ego) {
-    spdlog::info("{}: ego-frame predictions; moving them to the view frames with the GT pipeline", *pred_path);
-    pred = ego_predictions_to_views(read_result_file(*pred_path, FileKind::kPredictions, read), gt, streams,
-                                    opts.data().gt(), eval.num_threads());
+    spdlog::info("{}: {} of ego-frame predictions; moving them to the view frames with the GT pipeline", *pred_path,
+                 format_name(format));
+    pred = ego_predictions_to_views(maptr ? read_maptr_results(*pred_path, eval.classes())
+                                          : read_result_file(*pred_path, FileKind::kPredictions, read),
+                                    gt, streams, opts.data().gt(), eval.num_threads());
     write_result_file(ctx.work_dir + "/predictions_view.json", pred, FileKind::kPredictions, read.num_threads);
     result = evaluate(gt, pred, configs, eval, opts.data().gt().bev_range());
   } else {
@@ -148,8 +155,9 @@ int run_eval(AppContext& ctx) {
 
   ReportSettings settings = {
       {"config", cli.config_file() + " (resolved: " + ctx.work_dir + "/config.yaml)"},
-      {"mode",
-       ego ? "ego-frame predictions moved to the view frames (paper baseline protocol)" : "view-frame predictions"},
+      {"mode", maptr ? "MapTR's nuscmap_results.json (LiDAR axes) moved to the view frames (paper baseline protocol)"
+               : ego ? "ego-frame predictions moved to the view frames (paper baseline protocol)"
+                     : "view-frame predictions"},
       {"predictions", *pred_path},
       {"ground_truth", *gt_path},
       {"classes", join(eval.classes())},
@@ -186,7 +194,8 @@ int main(int argc, char** argv) {
                         {}};
   spec.options = {
       {"checkpoint", "PATH", "checkpoint folder or model.pt to run on the validation split (mode a)", false},
-      {"predictions", "FILE", "predictions JSON (docs/design.md 4.1; view or ego frame) to score", false},
+      {"predictions", "FILE",
+       "predictions JSON to score: docs/design.md 4.1 (view or ego frame) or MapTR's nuscmap_results.json", false},
       {"ground-truth", "FILE", "ground-truth JSON to score against", false},
       {"configs", "LIST", "camera configurations to evaluate, comma separated (default eval.camera_configs)", false},
       {"vis", "N", "write pictures for the first N samples of each configuration", false},

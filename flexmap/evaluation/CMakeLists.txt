@@ -8,6 +8,7 @@ flexmap_area(evaluation
     chamfer.cpp
     average_precision.cpp
     ego_predictions.cpp
+    maptr_results.cpp
     evaluator.cpp
     evaluate.cpp
     miou.cpp

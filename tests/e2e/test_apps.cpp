@@ -11,6 +11,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "flexmap/data/nuscenes/nuscenes_dataset.h"
+#include "flexmap/experiment/experiment_config.h"
+#include "flexmap/geometry/polyline.h"
 #include "support/catch.h"
 #include "support/fixtures.h"
 
@@ -72,6 +75,36 @@ nlohmann::json score_ground_truth_itself(const nlohmann::json& ground_truth, con
   const auto metrics = nlohmann::json::parse(m);
   for (const auto& [name, c] : metrics["configs"].items()) CHECK(c["mAP"].get<double>() == Approx(1.0));
   return metrics;
+}
+
+// A MapTR nuscmap_results.json as hustvl/MapTR's _format_bbox writes it (mmcv.dump of
+// {"meta": modality, "results": [{sample_token, vectors: [{pts, pts_num, cls_name, type,
+// confidence_level}]}]}), holding the nuScenes copy's own patch GT as predictions: each element
+// resampled to MapTR's 20 points, in MapTR's LiDAR axes (x right = -y here, y forward = x here)
+// unless `maptr_axes` is false (the control: the points written in this project's axes).
+void write_maptr_results(const std::string& path, const std::vector<std::string>& config_args, bool maptr_axes) {
+  namespace fx = flexmap;
+  const auto options =
+      fx::experiment::load_experiment_config(fx::testing::project_dir() + "/configs/smoke_nuscenes.yaml", config_args)
+          .options;
+  const fx::data::nuscenes::NuscenesDataset dataset(options.data(), fx::data::Split::kVal, false);
+  const char* names[] = {"divider", "ped_crossing", "boundary"};
+  nlohmann::json results = nlohmann::json::array();
+  for (int64_t i = 0; i < dataset.size(); ++i) {
+    nlohmann::json vectors = nlohmann::json::array();
+    for (const auto& e : dataset.gt_cache().elements(i)) {
+      const auto pts =
+          e.area ? fx::geometry::resample_ring(e.points, 20) : fx::geometry::resample_by_length(e.points, 20);
+      nlohmann::json xy = nlohmann::json::array();
+      for (const auto& p : pts) xy.push_back(maptr_axes ? nlohmann::json{-p.y(), p.x()} : nlohmann::json{p.x(), p.y()});
+      vectors.push_back(
+          {{"pts", xy}, {"pts_num", 20}, {"cls_name", names[e.cls]}, {"type", e.cls}, {"confidence_level", 0.9}});
+    }
+    results.push_back({{"sample_token", dataset.token(i)}, {"vectors", vectors}});
+  }
+  const nlohmann::json meta = {
+      {"use_lidar", false}, {"use_camera", true}, {"use_radar", false}, {"use_map", false}, {"use_external", true}};
+  std::ofstream(path) << nlohmann::json{{"meta", meta}, {"results", results}}.dump();
 }
 
 }  // namespace
@@ -339,6 +372,35 @@ TEST_CASE("a nuScenes-format copy is prepared, scored and trained on through the
   CHECK(fs::is_regular_file(fs::path(gt).parent_path() / f0["image"].get<std::string>()));
   // The baseline protocol's scoring against this file: the GT scores itself at mAP 1.
   score_ground_truth_itself(j, gt, "--config configs/smoke_nuscenes.yaml " + data, wd);
+  // MapTR's result file as that repository writes it, holding the patch GT: mAP 1 through the
+  // LiDAR-axes conversion; the same points left in this project's axes score far lower.
+  const std::vector<std::string> overrides = {"data.synthetic.num_train_samples=6", "data.synthetic.num_val_samples=3",
+                                              "data.synthetic.frames_per_scene=3", "data.nuscenes.root=" + root,
+                                              "data.nuscenes.split_file=" + root + "/splits.json"};
+  for (const bool axes : {true, false}) {
+    const std::string file = wd + (axes ? "/nuscmap_results.json" : "/nuscmap_results_wrong_axes.json");
+    write_maptr_results(file, overrides, axes);
+    const std::string out = wd + (axes ? "/eval_maptr" : "/eval_maptr_wrong");
+    const auto e = run("flexmap_eval", "--config configs/smoke_nuscenes.yaml " + data + " --predictions " + file +
+                                           " --ground-truth " + gt + " --work-dir " + out);
+    INFO(e.output);
+    REQUIRE(e.code == 0);
+    CHECK_THAT(e.output, Catch::Contains("MapTR nuscmap_results.json"));
+    std::ifstream m(out + "/metrics.json");
+    const auto metrics = nlohmann::json::parse(m);
+    for (const auto& [name, c] : metrics["configs"].items()) {
+      INFO(name);
+      if (axes) CHECK(c["mAP"].get<double>() > 0.99);
+      if (!axes) CHECK(c["mAP"].get<double>() < 0.5);
+    }
+  }
+  // A file of neither kind is refused with a message naming it.
+  std::ofstream(wd + "/neither.json") << R"({"meta": {}, "predictions": []})";
+  const auto neither =
+      run("flexmap_eval", "--config configs/smoke_nuscenes.yaml " + data + " --predictions " + wd +
+                              "/neither.json --ground-truth " + gt + " --work-dir " + wd + "/eval_bad");
+  CHECK(neither.code == 1);
+  CHECK_THAT(last_line(neither.output), Catch::Contains("neither.json") && Catch::Contains("nor MapTR"));
   // Two training steps read through the nuScenes reader.
   const auto t =
       run("flexmap_train", "--config configs/smoke_nuscenes.yaml " + data +

@@ -6,6 +6,7 @@ flexmap_test(evaluation
   test_chamfer.cpp
   test_average_precision.cpp
   test_ego_predictions.cpp
+  test_maptr_results.cpp
   test_evaluator.cpp
   test_streamed_evaluation.cpp
   test_miou.cpp

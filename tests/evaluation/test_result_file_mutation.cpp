@@ -6,6 +6,7 @@
 #include <random>
 
 #include "flexmap/core/error.h"
+#include "flexmap/evaluation/maptr_results.h"
 #include "flexmap/evaluation/result_file.h"
 #include "support/catch.h"
 #include "support/eval_test_utils.h"
@@ -109,4 +110,49 @@ TEST_CASE("mutated result files give clear errors, never a crash", "[evaluation]
   CHECK(malformed > 1000);
   CHECK(schema > 300);
   CHECK(deep > 100);
+}
+
+TEST_CASE("mutated MapTR result files give clear errors, never a crash", "[evaluation][maptr][mutation]") {
+  // A file as MapTR's _format_bbox writes it: 12 samples x 6 vectors x 20 points.
+  std::mt19937 gen(7);
+  std::uniform_real_distribution<double> coord(-30, 30);
+  const char* names[] = {"divider", "ped_crossing", "boundary"};
+  nlohmann::json results = nlohmann::json::array();
+  for (int s = 0; s < 12; ++s) {
+    nlohmann::json vectors = nlohmann::json::array();
+    for (int v = 0; v < 6; ++v) {
+      nlohmann::json pts = nlohmann::json::array();
+      for (int k = 0; k < 20; ++k) pts.push_back({coord(gen), coord(gen)});
+      vectors.push_back(
+          {{"pts", pts}, {"pts_num", 20}, {"cls_name", names[v % 3]}, {"type", v % 3}, {"confidence_level", 0.5}});
+    }
+    results.push_back({{"sample_token", "token" + std::to_string(s)}, {"vectors", vectors}});
+  }
+  const std::string base = nlohmann::json{{"meta", {{"use_camera", true}}}, {"results", results}}.dump();
+  const std::vector<std::string> classes = {"divider", "ped_crossing", "boundary"};
+  REQUIRE(parse_maptr_results(base, classes, "mutant.json").frames.size() == 12);
+  int parsed = 0, malformed = 0, schema = 0;
+  std::mt19937 rng(2026);
+  for (int i = 0; i < 3000; ++i) {
+    const std::string text = mutate(base, rng);
+    const bool valid_json = nlohmann::json::accept(text);
+    try {
+      parse_maptr_results(text, classes, "mutant.json");
+      ++parsed;
+      CHECK(valid_json);
+    } catch (const Error& e) {
+      const std::string what = e.what();
+      INFO("mutant " << i << ": " << what);
+      CHECK(e.kind() == ErrorKind::kInput);
+      CHECK(what.rfind("mutant.json", 0) == 0);
+      const bool says_malformed = what.find("malformed JSON") != std::string::npos;
+      if (says_malformed && what.find("nesting deeper") == std::string::npos) CHECK_FALSE(valid_json);
+      (says_malformed ? malformed : schema) += 1;
+    }
+  }
+  CHECK(parsed > 50);
+  CHECK(malformed > 500);
+  CHECK(schema > 100);
+  WARN("MapTR result mutants: " << parsed << " read, " << malformed << " malformed, " << schema
+                                << " refused by a check");
 }
