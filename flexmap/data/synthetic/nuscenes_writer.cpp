@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <iterator>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -49,11 +50,16 @@ class MapBuilder {
     if (node_tokens) *node_tokens = std::move(n);
     return t;
   }
-  // A polygon without holes; a closed ring's repeated last point is dropped (nuScenes stores rings open).
-  std::string polygon(Polyline ring) {
-    if (ring.size() >= 2 && (ring.front() - ring.back()).norm() < 1e-9) ring.pop_back();
+  // A polygon with `holes`; a closed ring's repeated last point is dropped (nuScenes stores rings open).
+  std::string polygon(Polyline ring, const std::vector<Polyline>& holes = {}) {
+    auto open = [](Polyline r) {
+      if (r.size() >= 2 && (r.front() - r.back()).norm() < 1e-9) r.pop_back();
+      return r;
+    };
     const std::string t = token("polygon");
-    polygon_.push_back({{"token", t}, {"exterior_node_tokens", nodes(ring)}, {"holes", json::array()}});
+    json hole_rows = json::array();
+    for (const auto& h : holes) hole_rows.push_back({{"node_tokens", nodes(open(h))}});
+    polygon_.push_back({{"token", t}, {"exterior_node_tokens", nodes(open(std::move(ring)))}, {"holes", hole_rows}});
     return t;
   }
   json node_ = json::array(), line_ = json::array(), polygon_ = json::array();
@@ -111,6 +117,29 @@ geometry::Rigid3 lidar_to_ego() {
 // are level, so it is the same for every sample.
 geometry::Rigid3 reference_to_vehicle() {
   return geometry::lidar_patch_frame(geometry::Rigid3::identity(), lidar_to_ego());
+}
+
+// The five radars of the real car (approximate calibrations: x, y, z in the vehicle frame, m, and
+// yaw, deg). They are not synchronised to the LiDAR: each key frame is taken `offset_ms` from it.
+struct Radar {
+  const char* channel;
+  double x, y, z, yaw_deg, offset_ms;
+};
+constexpr Radar kRadars[] = {{"RADAR_FRONT", 3.41, 0.0, 0.50, 0.0, -3.0},
+                             {"RADAR_FRONT_LEFT", 2.42, 0.80, 0.78, 90.0, 21.0},
+                             {"RADAR_FRONT_RIGHT", 2.42, -0.80, 0.78, -90.0, -31.0},
+                             {"RADAR_BACK_LEFT", -0.56, 0.63, 0.53, 178.0, 12.0},
+                             {"RADAR_BACK_RIGHT", -0.56, -0.63, 0.53, -178.0, -17.0}};
+
+// An empty radar point cloud in nuScenes' .pcd format (v0.7 header, binary data, no points): the
+// project does not read radar, but a tool that opens it finds a valid file.
+std::string empty_radar_pcd() {
+  return "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\n"
+         "FIELDS x y z dyn_prop id rcs vx vy vx_comp vy_comp is_quality_valid ambig_state x_rms y_rms "
+         "invalid_state pdh0 vx_rms vy_rms\n"
+         "SIZE 4 4 4 1 2 4 4 4 4 4 1 1 1 1 1 1 1 1\nTYPE F F F I I F F F F F I I I I I I I I\n"
+         "COUNT 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1 1\nWIDTH 0\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 0\n"
+         "DATA binary\n";
 }
 
 // A small LIDAR_TOP point cloud (nuScenes .pcd.bin: float32 x, y, z, intensity, ring per point):
@@ -181,6 +210,12 @@ struct NuscenesWriter {
       sensor_t.push_back(
           {{"token", nuscenes_token("sensor/LIDAR_TOP")}, {"channel", "LIDAR_TOP"}, {"modality", "lidar"}});
       fs::create_directories(root / "samples" / "LIDAR_TOP");
+      for (const Radar& r : kRadars) {
+        sensor_t.push_back({{"token", nuscenes_token(std::string("sensor/") + r.channel)},
+                            {"channel", r.channel},
+                            {"modality", "radar"}});
+        fs::create_directories(root / "samples" / r.channel);
+      }
     }
     int64_t scenes = dataset.num_scenes();
     if (write.max_scenes >= 0) scenes = std::min(scenes, write.max_scenes);
@@ -242,7 +277,7 @@ struct NuscenesWriter {
   }
 
   // The calibrated_sensor records of the scene's rig (camera -> vehicle ego, intrinsics at the
-  // output size) and of LIDAR_TOP; returns their tokens (rig order, then LIDAR_TOP).
+  // output size), of LIDAR_TOP and of the radars; returns their tokens (rig order, LIDAR_TOP, kRadars order).
   std::vector<std::string> add_calibrations(const SyntheticScene& scene, const std::string& name) {
     std::vector<std::string> calib_tokens;
     for (const auto& cam : scene.rig) {
@@ -262,6 +297,16 @@ struct NuscenesWriter {
                        {"translation", vector_json(lidar_to_ego().translation)},
                        {"rotation", quaternion_json(lidar_to_ego())},
                        {"camera_intrinsic", json::array()}});
+    for (const Radar& r : kRadars) {
+      const std::string rt = nuscenes_token("calibrated_sensor/" + name + "/" + r.channel);
+      calib_tokens.push_back(rt);
+      const geometry::Rigid3 radar = geometry::Rigid3::from_yaw(r.yaw_deg * M_PI / 180.0, {r.x, r.y, r.z});
+      calib_t.push_back({{"token", rt},
+                         {"sensor_token", nuscenes_token(std::string("sensor/") + r.channel)},
+                         {"translation", vector_json(radar.translation)},
+                         {"rotation", quaternion_json(radar)},
+                         {"camera_intrinsic", json::array()}});
+    }
     return calib_tokens;
   }
   double sx() const { return static_cast<double>(write.image_width) / static_cast<double>(options.image_size()[1]); }
@@ -280,24 +325,28 @@ struct NuscenesWriter {
                         {"scene_token", scene_token},
                         {"prev", f > 0 ? sample_tokens[static_cast<size_t>(f - 1)] : ""},
                         {"next", f + 1 < frames ? sample_tokens[static_cast<size_t>(f + 1)] : ""}});
-    // The vehicle's ego pose (one for every sensor: the synthetic sensors fire together).
-    const geometry::Rigid3 vehicle_to_global = sample.ego_to_global * reference_to_vehicle().inverse();
+    // Each sensor's own ego pose, at its own timestamp: the cameras fire before the LiDAR key frame
+    // (SyntheticScene::fire_offsets), from the vehicle's pose of that moment.
+    const geometry::Rigid3 to_vehicle = reference_to_vehicle().inverse();
     auto sd_token = [&](const std::string& channel, int64_t frame) {
       return nuscenes_token("sample_data/" + name + "/" + channel + "/" + std::to_string(frame));
     };
-    // One key-frame sample_data row (and its ego pose) of `channel`.
+    // One key-frame sample_data row (and its ego pose) of `channel`, taken at `timestamp` from the
+    // reference frame `reference_to_global` of that moment.
     auto add_sample_data = [&](const std::string& channel, const std::string& calib, const std::string& file,
-                               const char* format, int64_t width, int64_t height) {
+                               const char* format, int64_t width, int64_t height, int64_t timestamp,
+                               const geometry::Rigid3& reference_to_global) {
       const std::string sd = sd_token(channel, f);
+      const geometry::Rigid3 vehicle_to_global = reference_to_global * to_vehicle;
       ego_pose_t.push_back({{"token", sd},
-                            {"timestamp", sample.timestamp},
+                            {"timestamp", timestamp},
                             {"rotation", quaternion_json(vehicle_to_global)},
                             {"translation", vector_json(vehicle_to_global.translation)}});
       sample_data_t.push_back({{"token", sd},
                                {"sample_token", tok},
                                {"ego_pose_token", sd},
                                {"calibrated_sensor_token", calib},
-                               {"timestamp", sample.timestamp},
+                               {"timestamp", timestamp},
                                {"fileformat", format},
                                {"is_key_frame", true},
                                {"height", height},
@@ -308,21 +357,34 @@ struct NuscenesWriter {
     };
     for (size_t v = 0; v < sample.views.size(); ++v) {
       const auto& view = sample.views[v];
+      const int64_t fired = sample.timestamp + std::llround(scene.fire_offsets[v] * 1e6);
       const std::string file =
-          "samples/" + view.name + "/" + name + "__" + view.name + "__" + std::to_string(sample.timestamp) + ".jpg";
+          "samples/" + view.name + "/" + name + "__" + view.name + "__" + std::to_string(fired) + ".jpg";
       cv::Mat bgr, resized;
       cv::cvtColor(view.image, bgr, cv::COLOR_RGB2BGR);
       cv::resize(bgr, resized, cv::Size(static_cast<int>(write.image_width), static_cast<int>(write.image_height)), 0,
                  0, cv::INTER_LINEAR);
       if (!cv::imwrite((root / file).string(), resized, params))
         throw runtime_error((root / file).string(), "cannot write JPEG");
-      add_sample_data(view.name, calib_tokens[v], file, "jpg", write.image_width, write.image_height);
+      add_sample_data(view.name, calib_tokens[v], file, "jpg", write.image_width, write.image_height, fired,
+                      view.ego_to_global);
       ++summary.images;
     }
     const std::string lidar_file =
         "samples/LIDAR_TOP/" + name + "__LIDAR_TOP__" + std::to_string(sample.timestamp) + ".pcd.bin";
     write_file_atomic((root / lidar_file).string(), ground_point_cloud());
-    add_sample_data("LIDAR_TOP", calib_tokens.back(), lidar_file, "pcd", 0, 0);
+    const size_t lidar = scene.rig.size();
+    add_sample_data("LIDAR_TOP", calib_tokens[lidar], lidar_file, "pcd", 0, 0, sample.timestamp, sample.ego_to_global);
+    for (size_t r = 0; r < std::size(kRadars); ++r) {
+      const Radar& radar = kRadars[r];
+      const int64_t t = sample.timestamp + std::llround(radar.offset_ms * 1e3);
+      const std::string file = std::string("samples/") + radar.channel + "/" + name + "__" + radar.channel + "__" +
+                               std::to_string(t) + ".pcd";
+      write_file_atomic((root / file).string(), empty_radar_pcd());
+      const double time = static_cast<double>(f) * options.synthetic().frame_interval() + radar.offset_ms * 1e-3;
+      add_sample_data(radar.channel, calib_tokens[lidar + 1 + r], file, "pcd", 0, 0, t,
+                      ego_pose(scene.network.roads[0], scene.trajectory, time));
+    }
     ++summary.samples;
     progress.advance();
   }
@@ -396,6 +458,82 @@ json map_expansion_json(const RoadNetwork& network, const std::string& location)
                             {"polygon_token", m.polygon(c.ring())},
                             {"road_segment_token", road_segment_of_road[static_cast<size_t>(c.road)]}});
   }
+  // The record types a real map also has, which the GT does not use (MapTR's neither), and
+  // polygons that must not change it: on the main road, a road_segment with a hole lying inside the
+  // road surfaces (so the union is the same), a walkway and a car park beside the road, a road
+  // block, a stop line and a lane connector; a bow-tie ped_crossing and a bow-tie road_segment that
+  // are not valid (left out, as MapTR leaves them out); arcline paths and connectivity of the lanes.
+  json road_block = json::array(), walkway = json::array(), stop_line = json::array(), carpark_area = json::array(),
+       traffic_light = json::array(), lane_connector = json::array();
+  json arcline = json::object(), connectivity = json::object();
+  const Road& main = network.roads[0];
+  if (main.length() > 40 && !road_segment_of_road[0].empty()) {
+    const double s0 = 0.25 * main.length(), w = 0.5 * std::min(main.left_width(), main.right_width());
+    auto band = [&](double a, double b, double left, double right) {
+      Polyline ring = main.offset_curve(a, b, left);
+      const Polyline other = main.offset_curve(a, b, right);
+      ring.insert(ring.end(), other.rbegin(), other.rend());
+      return ring;
+    };
+    const std::string holed = m.polygon(band(s0, s0 + 20, w, -w), {band(s0 + 5, s0 + 15, 0.5 * w, -0.5 * w)});
+    road_segment.push_back({{"token", m.token("road_segment")},
+                            {"polygon_token", holed},
+                            {"is_intersection", false},
+                            {"drivable_area_token", drivable_token}});
+    const std::string block = m.token("road_block");
+    road_block.push_back(
+        {{"token", block},
+         {"polygon_token", m.polygon(band(s0, s0 + 20, main.left_width(), -main.right_width()))},
+         {"from_edge_line_token", m.line({main.point(s0, main.left_width()), main.point(s0, -main.right_width())})},
+         {"to_edge_line_token",
+          m.line({main.point(s0 + 20, main.left_width()), main.point(s0 + 20, -main.right_width())})},
+         {"road_segment_token", road_segment_of_road[0]}});
+    const double kerb = main.left_width();
+    walkway.push_back(
+        {{"token", m.token("walkway")}, {"polygon_token", m.polygon(band(s0, s0 + 30, kerb + 3, kerb + 1))}});
+    carpark_area.push_back({{"token", m.token("carpark_area")},
+                            {"polygon_token", m.polygon(band(s0 + 5, s0 + 25, kerb + 15, kerb + 5))},
+                            {"orientation", 0.0},
+                            {"road_block_token", block}});
+    const std::string stop = m.polygon(band(s0 + 19, s0 + 19.5, 0, -main.right_width()));
+    stop_line.push_back({{"token", m.token("stop_line")},
+                         {"polygon_token", stop},
+                         {"stop_line_type", "TRAFFIC_LIGHT"},
+                         {"ped_crossing_tokens", json::array()},
+                         {"traffic_light_tokens", json::array()},
+                         {"road_block_token", block},
+                         {"cue", json::array()}});
+    traffic_light.push_back({{"token", m.token("traffic_light")},
+                             {"line_token", m.line({main.point(s0 + 20, -main.right_width() - 1),
+                                                    main.point(s0 + 20.5, -main.right_width() - 1)})},
+                             {"traffic_light_type", "VERTICAL"},
+                             {"from_road_block_token", block},
+                             {"items", json::array()},
+                             {"pose", {{"tx", 0.0}, {"ty", 0.0}, {"tz", 3.0}, {"rx", 0.0}, {"ry", 0.0}, {"rz", 0.0}}}});
+    lane_connector.push_back(
+        {{"token", m.token("lane_connector")}, {"polygon_token", m.polygon(band(s0, s0 + 10, 0, -w))}});
+    // Not valid (self-intersecting): left out of the GT, as MapTR leaves them out.
+    const Eigen::Vector2d c = main.point(s0 + 10, 0);
+    const Polyline bow_tie{c, c + Eigen::Vector2d(2, 2), c + Eigen::Vector2d(2, 0), c + Eigen::Vector2d(0, 2)};
+    ped_crossing.push_back({{"token", m.token("ped_crossing")},
+                            {"polygon_token", m.polygon(bow_tie)},
+                            {"road_segment_token", road_segment_of_road[0]}});
+    road_segment.push_back({{"token", m.token("road_segment")},
+                            {"polygon_token", m.polygon(bow_tie)},
+                            {"is_intersection", false},
+                            {"drivable_area_token", drivable_token}});
+  }
+  // Arcline paths (straight ones along each lane record's edge) and connectivity of the lanes.
+  for (size_t i = 0; i < lane.size(); ++i) {
+    const std::string t = lane[i]["token"];
+    arcline[t] = json::array({{{"start_pose", {0.0, 0.0, 0.0}},
+                               {"end_pose", {10.0, 0.0, 0.0}},
+                               {"shape", "LSR"},
+                               {"radius", 999.0},
+                               {"segment_length", {0.0, 10.0, 0.0}}}});
+    connectivity[t] = {{"incoming", i > 0 ? json::array({lane[i - 1]["token"]}) : json::array()},
+                       {"outgoing", i + 1 < lane.size() ? json::array({lane[i + 1]["token"]}) : json::array()}};
+  }
   json out;
   out["version"] = "1.3";
   out["canvas_edge"] = {std::ceil(network.max_corner.x() + 100.0), std::ceil(network.max_corner.y() + 100.0)};
@@ -408,11 +546,14 @@ json map_expansion_json(const RoadNetwork& network, const std::string& location)
   out["lane_divider"] = lane_divider;
   out["ped_crossing"] = ped_crossing;
   out["drivable_area"] = json::array({{{"token", drivable_token}, {"polygon_tokens", surface_polygons}}});
-  for (const char* empty : {"road_block", "walkway", "stop_line", "carpark_area", "traffic_light", "lane_connector"}) {
-    out[empty] = json::array();
-  }
-  out["arcline_path_3"] = json::object();
-  out["connectivity"] = json::object();
+  out["road_block"] = road_block;
+  out["walkway"] = walkway;
+  out["stop_line"] = stop_line;
+  out["carpark_area"] = carpark_area;
+  out["traffic_light"] = traffic_light;
+  out["lane_connector"] = lane_connector;
+  out["arcline_path_3"] = arcline;
+  out["connectivity"] = connectivity;
   return out;
 }
 

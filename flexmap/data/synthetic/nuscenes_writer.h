@@ -5,12 +5,18 @@
 //     (v1.0 tables: JSON lists of records with 32-hex tokens, the official field names; empty
 //      category, attribute, visibility, instance, sample_annotation tables so the devkit loads)
 //   <root>/maps/expansion/<location>.json   map expansion v1.3 with UUID tokens (node, line, polygon, road_segment,
-//     lane, road_divider, lane_divider, ped_crossing, drivable_area, canvas_edge; other layers empty)
+//     lane, road_divider, lane_divider, ped_crossing, drivable_area, canvas_edge, and the layers the GT
+//     does not use: road_block, walkway, stop_line, carpark_area, traffic_light, lane_connector,
+//     arcline_path_3, connectivity; a road_segment with a hole inside the road surfaces and two
+//     bow-tie polygons that are not valid, none of which changes the GT)
 //   <root>/maps/<map token>.png             drivable-area mask, 0.1 m / px (the devkit's semantic prior)
 //   <root>/samples/<CHANNEL>/<scene>__<CHANNEL>__<timestamp>.jpg   key-frame camera images, at the
-//     output size (default 1600 x 900, as nuScenes) with the intrinsics scaled to it
+//     output size (default 1600 x 900, as nuScenes) with the intrinsics scaled to it; each camera at
+//     its own timestamp with its own ego pose (the rig's fire offsets, before the LiDAR key frame)
 //   <root>/samples/LIDAR_TOP/<scene>__LIDAR_TOP__<timestamp>.pcd.bin  a LIDAR_TOP key frame per sample
 //     (float32 x, y, z, intensity, ring per point: a grid of ground points, so tools that open it work)
+//   <root>/samples/RADAR_*/<scene>__RADAR_*__<timestamp>.pcd   the five radars' key frames (empty .pcd
+//     v0.7 clouds), not synchronised to the LiDAR (kRadars: -31 .. +21 ms), each with its own ego pose
 //   <root>/splits.json                      {"train": [scene names], "val": [scene names]}
 // Every synthetic scene is its own log and map location ("synth-<seed>-<split>-<scene>"), since each
 // scene has its own road network. Sample tokens are the on-the-fly tokens hashed (nuscenes_token),

@@ -11,9 +11,10 @@ namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-SyntheticCameraOptions cam(const std::string& name, double yaw, double hfov, double x, double y, double z) {
+SyntheticCameraOptions cam(const std::string& name, double yaw, double hfov, double x, double y, double z,
+                           double fire_offset_ms = 0.0) {
   SyntheticCameraOptions c;
-  c.name(name).yaw_deg(yaw).hfov_deg(hfov).position({x, y, z});
+  c.name(name).yaw_deg(yaw).hfov_deg(hfov).position({x, y, z}).fire_offset_ms(fire_offset_ms);
   return c;
 }
 
@@ -21,9 +22,14 @@ SyntheticCameraOptions cam(const std::string& name, double yaw, double hfov, dou
 
 std::vector<SyntheticCameraOptions> rig_cameras(const SyntheticOptions& options) {
   if (options.rig() == "nuscenes6") {
-    return {cam("CAM_FRONT", 0, 70, 1.70, 0.00, 1.51),          cam("CAM_FRONT_LEFT", 55, 70, 1.52, 0.49, 1.51),
-            cam("CAM_FRONT_RIGHT", -55, 70, 1.52, -0.49, 1.51), cam("CAM_BACK", 180, 110, 0.03, 0.00, 1.56),
-            cam("CAM_BACK_LEFT", 110, 70, 1.04, 0.48, 1.56),    cam("CAM_BACK_RIGHT", -110, 70, 1.04, -0.48, 1.56)};
+    // Fire offsets as on the real car: the cameras fire in turn as the LiDAR sweeps past them,
+    // front left first, within 45 ms before the LiDAR key frame.
+    return {cam("CAM_FRONT", 0, 70, 1.70, 0.00, 1.51, -35.0),
+            cam("CAM_FRONT_LEFT", 55, 70, 1.52, 0.49, 1.51, -43.0),
+            cam("CAM_FRONT_RIGHT", -55, 70, 1.52, -0.49, 1.51, -27.5),
+            cam("CAM_BACK", 180, 110, 0.03, 0.00, 1.56, -10.0),
+            cam("CAM_BACK_LEFT", 110, 70, 1.04, 0.48, 1.56, -0.5),
+            cam("CAM_BACK_RIGHT", -110, 70, 1.04, -0.48, 1.56, -20.0)};
   }
   if (options.rig() == "av2_7") {
     return {cam("ring_front_center", 0, 47, 1.63, 0.00, 1.40),    cam("ring_front_left", 45, 62, 1.55, 0.25, 1.40),

@@ -5,10 +5,11 @@
 // centre). All cameras of a rig share the image size (the model stacks them).
 //   nuscenes6: CAM_FRONT, CAM_FRONT_LEFT, CAM_FRONT_RIGHT, CAM_BACK, CAM_BACK_LEFT, CAM_BACK_RIGHT at
 //              the approximate nuScenes yaws 0, 55, -55, 180, 110, -110 deg, 70 deg HFOV (back 110),
-//              about 1.5 m high;
+//              about 1.5 m high, firing as on the real car (fire_offset_ms, before the LiDAR key frame):
+//              -35, -43, -27.5, -10, -0.5, -20 ms;
 //   av2_7:     ring_front_center (the portrait camera: a narrow 47 deg HFOV), ring_front_left/right
 //              (+-45 deg), ring_side_left/right (+-99 deg), ring_rear_left/right (+-153 deg), 62 deg
-//              HFOV, 1.4 m high;
+//              HFOV, 1.4 m high, firing with the sweep;
 //   custom:    the cameras listed under data.synthetic.cameras.
 #include <cstdint>
 #include <string>

@@ -47,6 +47,7 @@ SyntheticScene SyntheticDataset::scene(int64_t scene) const {
   s.trajectory = draw_trajectory(s.network.roads[0], o, traj_rng);
   Rng rig_rng(mix_seed({s.seed, static_cast<uint64_t>(Stream::kRig)}));
   s.rig = make_scene_rig(o, options().image_size()[0], options().image_size()[1], rig_rng);
+  for (const auto& c : rig_cameras(o)) s.fire_offsets.push_back(c.fire_offset_ms() * 1e-3);
   Rng look_rng(mix_seed({s.seed, static_cast<uint64_t>(Stream::kLook)}));
   s.look = draw_scene_look(o, look_rng);
   s.photometric = draw_photometric(o.photometric(), look_rng);
@@ -87,16 +88,34 @@ Sample SyntheticDataset::sample(const SyntheticScene& scene, int64_t frame, cons
   out.timestamp = timestamp(scene.scene, frame);
   out.ego_to_global = ego_pose(scene, frame);
 
+  // Each camera as it fired: from the ego pose at its own moment, expressed in the sample's frame.
   std::vector<geometry::CameraModel> selected;
-  if (cameras.empty()) {
-    selected = scene.rig;
-  } else {
+  std::vector<geometry::Rigid3> fired_from;  // the ego pose each camera fired from
+  const geometry::Rigid3 global_to_ego = out.ego_to_global.inverse();
+  for (size_t k = 0; k < scene.rig.size(); ++k) {
+    const auto& c = scene.rig[k];
+    if (!cameras.empty() && std::find(cameras.begin(), cameras.end(), c.name) == cameras.end()) continue;
+    const geometry::Rigid3 pose = synthetic::ego_pose(
+        scene.network.roads[0], scene.trajectory,
+        static_cast<double>(frame) * options().synthetic().frame_interval() + scene.fire_offsets[k]);
+    geometry::CameraModel fired = c;
+    fired.cam_to_ego = global_to_ego * pose * c.cam_to_ego;
+    selected.push_back(fired);
+    fired_from.push_back(pose);
+  }
+  if (!cameras.empty()) {
+    // In the order asked for; every name must be a rig camera.
+    std::vector<geometry::CameraModel> ordered;
+    std::vector<geometry::Rigid3> ordered_from;
     for (const auto& name : cameras) {
-      auto it = std::find_if(scene.rig.begin(), scene.rig.end(), [&](const auto& c) { return c.name == name; });
-      if (it == scene.rig.end())
+      auto it = std::find_if(selected.begin(), selected.end(), [&](const auto& c) { return c.name == name; });
+      if (it == selected.end())
         throw input_error(out.token, "camera '" + name + "' is not in the rig '" + o.rig() + "'");
-      selected.push_back(*it);
+      ordered.push_back(*it);
+      ordered_from.push_back(fired_from[static_cast<size_t>(it - selected.begin())]);
     }
+    selected = std::move(ordered);
+    fired_from = std::move(ordered_from);
   }
   const int64_t p = request.num_points > 0 ? request.num_points : options().gt().num_points();
   auto gt = geometry::build_views_gt(scene.layers, out.ego_to_global, selected, options().gt(), p, out.token);
@@ -113,7 +132,7 @@ Sample SyntheticDataset::sample(const SyntheticScene& scene, int64_t frame, cons
     CameraView view;
     view.name = selected[v].name;
     view.camera = selected[v];
-    view.ego_to_global = out.ego_to_global;
+    view.ego_to_global = fired_from[v];
     view.gt = std::move(gt[v]);
     if (with_images) {
       // Per image: a small exposure / white-balance change around the scene's, and fresh noise.

@@ -36,7 +36,8 @@ struct SyntheticScene {
   RoadNetwork network;
   geometry::MapLayers layers;
   Trajectory trajectory;
-  std::vector<geometry::CameraModel> rig;
+  std::vector<geometry::CameraModel> rig;  // camera -> ego at the sample's timestamp
+  std::vector<double> fire_offsets;        // per rig camera: when it fires after the sample's timestamp, s
   SceneLook look;
   PhotometricDraw photometric;  // scene-level exposure / white balance
 };

@@ -19,10 +19,14 @@ struct SyntheticCameraOptions {
   TORCH_ARG(double, roll_deg) = 0.0;
   TORCH_ARG(double, hfov_deg) = 70.0;                          // horizontal field of view
   TORCH_ARG(std::vector<double>, position) = {1.5, 0.0, 1.5};  // [x, y, z] in the ego frame, m
+  // When the camera fires relative to the sample's timestamp (its LiDAR key frame), ms: the image
+  // is taken from the ego pose of that moment, as a real rig's cameras fire in turn.
+  TORCH_ARG(double, fire_offset_ms) = 0.0;
 
  public:
   template <class V> void visit(V& v) {
-    FLEXMAP_FIELDS(v, name, yaw_deg, pitch_deg, roll_deg, hfov_deg, position)
+    FLEXMAP_FIELDS(v, name, yaw_deg, pitch_deg, roll_deg, hfov_deg, position, fire_offset_ms)
+    v.check(fire_offset_ms() >= -100 && fire_offset_ms() <= 100, "fire_offset_ms", "must be in [-100, 100] ms");
     v.check(!name().empty(), "name", "must not be empty");
     v.check(pitch_deg() > -60 && pitch_deg() < 60, "pitch_deg", "must be in (-60, 60)");
     v.check(roll_deg() > -45 && roll_deg() < 45, "roll_deg", "must be in (-45, 45)");

@@ -104,10 +104,12 @@ TEST_CASE("the map expansion of the synthetic world reads back with every layer"
   const auto map = LocationMap::load(write_map(dir, data::synthetic::map_expansion_json(scene.network, "x")));
   CHECK(map.layers().dividers.size() == scene.layers.dividers.size());
   CHECK(map.layers().crossings.size() == scene.layers.crossings.size());
-  // road_segment polygons: the road surfaces; lane polygons: one per lane; all valid.
-  CHECK(map.layers().road_surfaces.size() == scene.layers.road_surfaces.size());
+  // road_segment polygons: the road surfaces and one with a hole inside them; lane polygons: one
+  // per lane; the bow-tie ped_crossing and road_segment are left out as not valid.
+  REQUIRE(map.layers().road_surfaces.size() == scene.layers.road_surfaces.size() + 1);
+  CHECK(map.layers().road_surfaces.back().holes.size() == 1);
   CHECK(map.layers().lanes.size() > scene.layers.road_surfaces.size());
-  CHECK(map.invalid_polygons() == 0);
+  CHECK(map.invalid_polygons() == 2);
   fs::remove_all(dir);
 }
 

@@ -30,18 +30,22 @@ TEST_CASE("nuScenes tokens are 32 hex digits held in 128 bits", "[data][nuscenes
   CHECK_FALSE(Token::parse("01234567-89ab-cdef-FEDC-BA987654321x"));
 }
 
-TEST_CASE("the tables keep the camera and LIDAR_TOP key frames and the poses they use", "[data][nuscenes]") {
+TEST_CASE("the tables keep the camera and LIDAR_TOP key frames and the poses they use, not the radars'",
+          "[data][nuscenes]") {
   const auto t = NuscenesTables::load(testing::shared_small_copy(), "v1.0-synthetic", 2);
   CHECK(t.scenes.size() == 3);
   CHECK(t.samples.size() == 9);
-  CHECK(t.sensors.size() == 7);
-  CHECK(t.key_frames.size() == 9 * 7);
+  CHECK(t.sensors.size() == 12);        // 6 cameras, LIDAR_TOP, 5 radars
+  CHECK(t.key_frames.size() == 9 * 7);  // the radars' key frames are read past
   CHECK(t.ego_poses.size() == 9 * 7);
-  CHECK(t.stats.sample_data_rows == 63);
+  CHECK(t.stats.sample_data_rows == 9 * 12);
   for (const auto& s : t.samples) CHECK(t.key_frames_of_sample.at(s.token).size() == 7);
   int lidar = 0;
   for (const auto& s : t.sensors) lidar += s.channel == "LIDAR_TOP" && s.modality == "lidar";
   CHECK(lidar == 1);
+  int radar = 0;
+  for (const auto& s : t.sensors) radar += s.modality == "radar";
+  CHECK(radar == 5);
   // One thread and two give the same rows.
   const auto one = NuscenesTables::load(testing::shared_small_copy(), "v1.0-synthetic", 1);
   REQUIRE(one.key_frames.size() == t.key_frames.size());
@@ -58,7 +62,7 @@ TEST_CASE("sweeps and radar rows are read and dropped", "[data][nuscenes]") {
   sd.push_back(sweep);
   testing::write_json_file(path, sd);
   const auto t = NuscenesTables::load(root, "v1.0-synthetic");
-  CHECK(t.stats.sample_data_rows == 64);
+  CHECK(t.stats.sample_data_rows == 9 * 12 + 1);  // the copy's radar key frames and one sweep
   CHECK(t.key_frames.size() == 63);
   fs::remove_all(root);
 }

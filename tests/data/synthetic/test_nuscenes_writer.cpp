@@ -57,10 +57,10 @@ TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion an
              log = load(tables / "log.json"), map = load(tables / "map.json");
   CHECK(scene.size() == 2);
   CHECK(sample.size() == 5);
-  CHECK(sample_data.size() == 35);  // 6 cameras and LIDAR_TOP per sample
-  CHECK(ego_pose.size() == 35);
-  CHECK(calib.size() == 14);
-  CHECK(sensor.size() == 7);
+  CHECK(sample_data.size() == 60);  // 6 cameras, LIDAR_TOP and 5 radars per sample
+  CHECK(ego_pose.size() == 60);     // each at its own timestamp
+  CHECK(calib.size() == 24);
+  CHECK(sensor.size() == 12);
   CHECK(log.size() == 2);
   CHECK(map.size() == 2);
   for (const char* empty : {"category", "attribute", "visibility", "instance", "sample_annotation"}) {
@@ -90,7 +90,19 @@ TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion an
   // Sample data: links, image files and the on-the-fly images (JPEG error only).
   const SyntheticDataset train(o, Split::kTrain);
   const auto fly = train.sample(1);
-  int checked_images = 0;
+  const auto scene_of_fly = train.scene(fly.scene);
+  // The vehicle's position at the sample's LiDAR key frame.
+  Eigen::Vector3d lidar_vehicle = Eigen::Vector3d::Constant(NAN);
+  for (const auto& sd : sample_data) {
+    const auto& channel =
+        sensors.at(calibs.at(sd["calibrated_sensor_token"])["sensor_token"])["channel"].get<std::string>();
+    if (channel != "LIDAR_TOP" || sd["sample_token"] != nuscenes_token("sample/" + fly.token)) continue;
+    CHECK(sd["timestamp"] == fly.timestamp);
+    const auto& pose = poses.at(sd["ego_pose_token"]);
+    lidar_vehicle = Eigen::Vector3d(pose["translation"][0], pose["translation"][1], pose["translation"][2]);
+  }
+  REQUIRE(lidar_vehicle.allFinite());
+  int checked_images = 0, radars = 0;
   for (const auto& sd : sample_data) {
     REQUIRE(samples.count(sd["sample_token"]) == 1);
     REQUIRE(poses.count(sd["ego_pose_token"]) == 1);
@@ -115,10 +127,32 @@ TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion an
       CHECK(sd["width"] == 0);
       continue;
     }
+    if (channel.rfind("RADAR_", 0) == 0) {
+      // An empty radar point cloud (.pcd v0.7, no points), not synchronised to the LiDAR.
+      CHECK(sensors.at(calibs.at(sd["calibrated_sensor_token"])["sensor_token"])["modality"] == "radar");
+      CHECK(sd["fileformat"] == "pcd");
+      std::ifstream in(fs::path(root) / sd["filename"].get<std::string>());
+      std::string first;
+      std::getline(in, first);
+      CHECK(first == "# .PCD v0.7 - Point Cloud Data file format");
+      ++radars;
+      continue;
+    }
     CHECK(sd["width"] == 196);
     CHECK(sd["height"] == 112);
     CHECK(sd["filename"].get<std::string>().rfind("samples/" + channel + "/", 0) == 0);
-    if (sd["timestamp"] == fly.timestamp) {
+    if (sd["sample_token"] == nuscenes_token("sample/" + fly.token)) {
+      // Each camera fires at its own moment before the LiDAR key frame, from its own ego pose.
+      const auto k = std::find_if(scene_of_fly.rig.begin(), scene_of_fly.rig.end(),
+                                  [&](const auto& c) { return c.name == channel; }) -
+                     scene_of_fly.rig.begin();
+      const double offset = scene_of_fly.fire_offsets[static_cast<size_t>(k)];
+      CHECK(offset < 0);
+      CHECK(sd["timestamp"].get<int64_t>() == fly.timestamp + std::llround(offset * 1e6));
+      const auto& pose = poses.at(sd["ego_pose_token"]);
+      CHECK(pose["timestamp"] == sd["timestamp"]);
+      const Eigen::Vector3d at(pose["translation"][0], pose["translation"][1], pose["translation"][2]);
+      CHECK((at - lidar_vehicle).norm() > 0.5 * 3.0 * std::abs(offset));  // driven at 3 m/s or more
       cv::Mat img = cv::imread((fs::path(root) / sd["filename"].get<std::string>()).string(), cv::IMREAD_COLOR);
       REQUIRE(!img.empty());
       cv::cvtColor(img, img, cv::COLOR_BGR2RGB);
@@ -132,6 +166,7 @@ TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion an
     }
   }
   CHECK(checked_images == 6);
+  CHECK(radars == 25);
 
   // (The GT read back through the map expansion: test_nuscenes_dataset.cpp.)
   const auto& train_scene = scene[0]["name"] == "synth-5-train-0000" ? scene[0] : scene[1];

@@ -77,10 +77,10 @@ TEST_CASE("the shipped smoke world is pinned: images and GT of four samples", "[
   const SyntheticDataset train(options.data(), Split::kTrain), val(options.data(), Split::kVal);
   const std::vector<SampleHash> got = {sample_hash(train, 0), sample_hash(train, 1), sample_hash(train, 977),
                                        sample_hash(val, 5)};
-  const std::vector<uint64_t> content = {3469139985262087405ull, 11837846246446634356ull, 13789444587904348536ull,
-                                         7385307244183935537ull};
-  const std::vector<uint64_t> pixels = {225832642261503913ull, 2787645857912343761ull, 7810382133657075383ull,
-                                        10008176853898795599ull};
+  const std::vector<uint64_t> content = {3242198265501709871ull, 2995644747484271525ull, 11712203131878487588ull,
+                                         669875268646673130ull};
+  const std::vector<uint64_t> pixels = {14049829925814607663ull, 1099923946728173066ull, 4035653228691587193ull,
+                                        11193373714373191676ull};
   const std::string dir = flexmap::testing::temp_dir("world_pin_gt");
   for (size_t i = 0; i < got.size(); ++i) {
     // The GT in micrometres, to compare with a platform where the pin holds.
@@ -121,9 +121,9 @@ TEST_CASE("the nuScenes writer's files are pinned for a small world", "[data][sy
     (jpeg ? pixels : content).bytes(bytes.data(), bytes.size());
   }
   INFO(files.size() << " files (" << jpegs << " JPEG), content " << content.h << "ull, pixels " << pixels.h << "ull");
-  CHECK(files.size() == 53u);  // 1600 x 900 images and a LIDAR_TOP point cloud per sample since the reader landed
+  CHECK(files.size() == 78u);  // 1600 x 900 images, a LIDAR_TOP and 5 radar point clouds per sample, tables, maps
   CHECK(jpegs == 30);          // 5 samples x 6 cameras
-  CHECK(content.h == 17856673665259390274ull);
-  CHECK(pixels.h == 11462980250523126989ull);
+  CHECK(content.h == 15633190997866175005ull);
+  CHECK(pixels.h == 4073452900657417285ull);
   fs::remove_all(root);
 }
