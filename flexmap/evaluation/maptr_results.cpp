@@ -121,6 +121,31 @@ ResultFrame parse_result(Cursor& c, const std::vector<std::string>& classes, con
   return f;
 }
 
+// The next key of the top-level object (after its '{'): false at its closing '}' (consumed).
+bool next_top_level_key(io::json::Stream& stream, bool& first, std::string& key) {
+  if (stream.peek() == '}') {
+    stream.expect('}', "expected '}'");
+    return false;
+  }
+  if (!first) stream.expect(',', "expected ',' or '}' after an object member");
+  first = false;
+  stream.peek();
+  const uint64_t at = stream.offset();
+  const std::string text = stream.capture_value();
+  Cursor k(text, at);
+  if (k.peek_type() != Type::kString) k.fail("expected a key (a string)");
+  key = k.read_string();
+  stream.expect(':', "expected ':' after an object key");
+  return true;
+}
+
+// A syntax error of `stream` as an input error naming `source`, the line and the column.
+Error malformed(io::json::Stream& stream, const io::json::SyntaxError& e, const std::string& source) {
+  const auto [line, column] = stream.line_column(e.offset);
+  return input_error(source, "malformed JSON at line " + std::to_string(line) + ", column " + std::to_string(column) +
+                                 ": " + e.message);
+}
+
 ResultFile read(io::json::Stream& stream, const std::vector<std::string>& classes, const std::string& source) {
   ResultFile out;
   out.source = source;
@@ -132,21 +157,8 @@ ResultFile read(io::json::Stream& stream, const std::vector<std::string>& classe
     bool have_results = false;
     std::set<std::string> keys;
     std::unordered_set<std::string> tokens;
-    for (bool first = true;;) {
-      const char c = stream.peek();
-      if (c == '}') {
-        stream.expect('}', "expected '}'");
-        break;
-      }
-      if (!first) stream.expect(',', "expected ',' or '}' after an object member");
-      first = false;
-      stream.peek();
-      const uint64_t at = stream.offset();
-      const std::string key_text = stream.capture_value();
-      Cursor k(key_text, at);
-      if (k.peek_type() != Type::kString) k.fail("expected a key (a string)");
-      const std::string key = k.read_string();
-      stream.expect(':', "expected ':' after an object key");
+    std::string key;
+    for (bool first = true; next_top_level_key(stream, first, key);) {
       check_once(keys, key, source);
       if (key != "results") {
         stream.skip_value();
@@ -169,9 +181,7 @@ ResultFile read(io::json::Stream& stream, const std::vector<std::string>& classe
     if (!stream.at_end()) throw io::json::SyntaxError(stream.offset(), "unexpected text after the document");
     if (!have_results) throw input_error(source, "missing \"results\"");
   } catch (const io::json::SyntaxError& e) {
-    const auto [line, column] = stream.line_column(e.offset);
-    throw input_error(source, "malformed JSON at line " + std::to_string(line) + ", column " + std::to_string(column) +
-                                  ": " + e.message);
+    throw malformed(stream, e, source);
   }
   return out;
 }
@@ -188,27 +198,15 @@ PredictionFormat prediction_format(const std::string& path) {
   try {
     if (stream.peek() == '{') {
       stream.expect('{', "expected '{'");
-      for (bool first = true;;) {
-        const char c = stream.peek();
-        if (c == '}') break;
-        if (!first) stream.expect(',', "expected ',' or '}' after an object member");
-        first = false;
-        stream.peek();
-        const uint64_t at = stream.offset();
-        const std::string key_text = stream.capture_value();
-        Cursor k(key_text, at);
-        if (k.peek_type() != Type::kString) k.fail("expected a key (a string)");
-        const std::string key = k.read_string();
-        stream.expect(':', "expected ':' after an object key");
+      std::string key;
+      for (bool first = true; next_top_level_key(stream, first, key);) {
         frames = frames || key == "frames";
         results = results || key == "results";
         stream.skip_value();
       }
     }
   } catch (const io::json::SyntaxError& e) {
-    const auto [line, column] = stream.line_column(e.offset);
-    throw input_error(path, "malformed JSON at line " + std::to_string(line) + ", column " + std::to_string(column) +
-                                ": " + e.message);
+    throw malformed(stream, e, path);
   }
   if (frames && !results) return PredictionFormat::kFlexMap;
   if (results && !frames) return PredictionFormat::kMapTR;

@@ -271,12 +271,12 @@ def compare(maptr, ours, tol):
     r = dict(maptr=len(maptr), ours=len(ours), exact=0, artefact_match=0, artefact_ring=0, maptr_only=0, ours_only=0,
              worst=0.0)
     free = list(range(len(ours)))
+
+    def nearest(line):
+        return min(((hausdorff(line, ours[j]), j) for j in free), default=(math.inf, -1))
+
     for m in maptr:
-        best, best_j = math.inf, -1
-        for j in free:
-            d = hausdorff(m, ours[j])
-            if d < best:
-                best, best_j = d, j
+        best, best_j = nearest(m)
         if best <= tol:
             r["exact"] += 1
             r["worst"] = max(r["worst"], best)
@@ -287,11 +287,7 @@ def compare(maptr, ours, tol):
         if (closed and (len(clean) < 4 or zero_width_ring(clean))) or len(clean) < 2:
             r["artefact_ring"] += 1
             continue
-        best, best_j = math.inf, -1
-        for j in free:
-            d = hausdorff(clean, ours[j])
-            if d < best:
-                best, best_j = d, j
+        best, best_j = nearest(clean)
         if best <= tol:
             r["artefact_match"] += 1
             free.remove(best_j)

@@ -3,6 +3,7 @@
 // small valid file. Each one either parses or gives a flexmap::Error (kInput) naming the file; none
 // crashes, hangs or throws anything else (run under FLEXMAP_SANITIZE=address too). Syntax verdicts
 // agree with nlohmann's parser: a variant nlohmann accepts as JSON is never called malformed.
+#include <functional>
 #include <random>
 
 #include "flexmap/core/error.h"
@@ -76,6 +77,28 @@ std::string mutate(const std::string& text, std::mt19937& rng) {
   return t;
 }
 
+// How a mutant ended: read, refused as malformed JSON, refused for nesting too deep, or refused
+// by a check; every refusal an input error starting with the file name, and malformed only when
+// the text is not JSON.
+enum class Outcome { kParsed, kMalformed, kDeep, kSchema };
+Outcome outcome_of(const std::function<void()>& parse, const std::string& text, int index) {
+  const bool valid_json = nlohmann::json::accept(text);
+  try {
+    parse();
+    CHECK(valid_json);
+    return Outcome::kParsed;
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    INFO("mutant " << index << ": " << what);
+    CHECK(e.kind() == ErrorKind::kInput);
+    CHECK(what.rfind("mutant.json", 0) == 0);
+    const bool says_malformed = what.find("malformed JSON") != std::string::npos;
+    const bool too_deep = what.find("nesting deeper") != std::string::npos;
+    if (says_malformed && !too_deep) CHECK_FALSE(valid_json);
+    return too_deep ? Outcome::kDeep : says_malformed ? Outcome::kMalformed : Outcome::kSchema;
+  }
+}
+
 }  // namespace
 
 TEST_CASE("mutated result files give clear errors, never a crash", "[evaluation][result_file][mutation]") {
@@ -88,20 +111,19 @@ TEST_CASE("mutated result files give clear errors, never a crash", "[evaluation]
       ReadSettings o;
       o.num_threads = i % 3 == 0 ? 2 : 1;
       o.block_bytes = i % 2 == 0 ? 256 : (size_t{1} << 20);
-      const bool valid_json = nlohmann::json::accept(text);
-      try {
-        parse_result_text(text, kind, "mutant.json", o);
-        ++parsed;
-        CHECK(valid_json);
-      } catch (const Error& e) {
-        const std::string what = e.what();
-        INFO("mutant " << i << ": " << what);
-        CHECK(e.kind() == ErrorKind::kInput);
-        CHECK(what.rfind("mutant.json", 0) == 0);
-        const bool says_malformed = what.find("malformed JSON") != std::string::npos;
-        const bool too_deep = what.find("nesting deeper") != std::string::npos;
-        if (says_malformed && !too_deep) CHECK_FALSE(valid_json);
-        (too_deep ? deep : says_malformed ? malformed : schema) += 1;
+      switch (outcome_of([&] { parse_result_text(text, kind, "mutant.json", o); }, text, i)) {
+        case Outcome::kParsed:
+          ++parsed;
+          break;
+        case Outcome::kMalformed:
+          ++malformed;
+          break;
+        case Outcome::kDeep:
+          ++deep;
+          break;
+        case Outcome::kSchema:
+          ++schema;
+          break;
       }
     }
   }
@@ -135,20 +157,8 @@ TEST_CASE("mutated MapTR result files give clear errors, never a crash", "[evalu
   std::mt19937 rng(2026);
   for (int i = 0; i < 3000; ++i) {
     const std::string text = mutate(base, rng);
-    const bool valid_json = nlohmann::json::accept(text);
-    try {
-      parse_maptr_results(text, classes, "mutant.json");
-      ++parsed;
-      CHECK(valid_json);
-    } catch (const Error& e) {
-      const std::string what = e.what();
-      INFO("mutant " << i << ": " << what);
-      CHECK(e.kind() == ErrorKind::kInput);
-      CHECK(what.rfind("mutant.json", 0) == 0);
-      const bool says_malformed = what.find("malformed JSON") != std::string::npos;
-      if (says_malformed && what.find("nesting deeper") == std::string::npos) CHECK_FALSE(valid_json);
-      (says_malformed ? malformed : schema) += 1;
-    }
+    const Outcome o = outcome_of([&] { parse_maptr_results(text, classes, "mutant.json"); }, text, i);
+    (o == Outcome::kParsed ? parsed : o == Outcome::kSchema ? schema : malformed) += 1;
   }
   CHECK(parsed > 50);
   CHECK(malformed > 500);
