@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iterator>
+#include <map>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -193,6 +195,7 @@ struct NuscenesWriter {
   json scene_t = json::array(), sample_t = json::array(), sample_data_t = json::array(), calib_t = json::array(),
        sensor_t = json::array(), ego_pose_t = json::array(), log_t = json::array(), map_t = json::array();
   json splits = {{"train", json::array()}, {"val", json::array()}};
+  std::map<std::string, std::vector<json>> scene_rows;  // the scene's sample_data rows per channel, in time order
   NuscenesWriteSummary summary;
   const std::string seed;
   std::vector<std::string> channels;
@@ -206,10 +209,12 @@ struct NuscenesWriter {
       for (const auto& ch : channels) {
         sensor_t.push_back({{"token", nuscenes_token("sensor/" + ch)}, {"channel", ch}, {"modality", "camera"}});
         fs::create_directories(root / "samples" / ch);
+        fs::create_directories(root / "sweeps" / ch);
       }
       sensor_t.push_back(
           {{"token", nuscenes_token("sensor/LIDAR_TOP")}, {"channel", "LIDAR_TOP"}, {"modality", "lidar"}});
       fs::create_directories(root / "samples" / "LIDAR_TOP");
+      fs::create_directories(root / "sweeps" / "LIDAR_TOP");
       for (const Radar& r : kRadars) {
         sensor_t.push_back({{"token", nuscenes_token(std::string("sensor/") + r.channel)},
                             {"channel", r.channel},
@@ -249,6 +254,15 @@ struct NuscenesWriter {
     for (int64_t f = 0; f < frames; ++f) {
       write_sample(dataset, scene, f, frames, name, scene_token, sample_tokens, calib_tokens, progress);
     }
+    // Each channel's rows (key frames and sweeps) in time order, linked by prev / next.
+    for (auto& [channel, rows] : scene_rows) {
+      for (size_t i = 0; i < rows.size(); ++i) {
+        rows[i]["prev"] = i > 0 ? rows[i - 1]["token"] : json("");
+        rows[i]["next"] = i + 1 < rows.size() ? rows[i + 1]["token"] : json("");
+      }
+      for (json& row : rows) sample_data_t.push_back(std::move(row));
+    }
+    scene_rows.clear();
     scene_t.push_back({{"token", scene_token},
                        {"log_token", log_token},
                        {"nbr_samples", frames},
@@ -328,33 +342,71 @@ struct NuscenesWriter {
     // Each sensor's own ego pose, at its own timestamp: the cameras fire before the LiDAR key frame
     // (SyntheticScene::fire_offsets), from the vehicle's pose of that moment.
     const geometry::Rigid3 to_vehicle = reference_to_vehicle().inverse();
-    auto sd_token = [&](const std::string& channel, int64_t frame) {
-      return nuscenes_token("sample_data/" + name + "/" + channel + "/" + std::to_string(frame));
-    };
-    // One key-frame sample_data row (and its ego pose) of `channel`, taken at `timestamp` from the
-    // reference frame `reference_to_global` of that moment.
+    // One sample_data row (and its ego pose) of `channel`, taken at `timestamp` from the reference
+    // frame `reference_to_global` of that moment: a key frame, or sweep number `sweep` (>= 1) before it.
+    // prev / next are set once the scene is written.
     auto add_sample_data = [&](const std::string& channel, const std::string& calib, const std::string& file,
                                const char* format, int64_t width, int64_t height, int64_t timestamp,
-                               const geometry::Rigid3& reference_to_global) {
-      const std::string sd = sd_token(channel, f);
+                               const geometry::Rigid3& reference_to_global, int sweep = 0) {
+      const std::string sd = nuscenes_token("sample_data/" + name + "/" + channel + "/" + std::to_string(f) +
+                                            (sweep > 0 ? "/sweep/" + std::to_string(sweep) : ""));
       const geometry::Rigid3 vehicle_to_global = reference_to_global * to_vehicle;
       ego_pose_t.push_back({{"token", sd},
                             {"timestamp", timestamp},
                             {"rotation", quaternion_json(vehicle_to_global)},
                             {"translation", vector_json(vehicle_to_global.translation)}});
-      sample_data_t.push_back({{"token", sd},
-                               {"sample_token", tok},
-                               {"ego_pose_token", sd},
-                               {"calibrated_sensor_token", calib},
-                               {"timestamp", timestamp},
-                               {"fileformat", format},
-                               {"is_key_frame", true},
-                               {"height", height},
-                               {"width", width},
-                               {"filename", file},
-                               {"prev", f > 0 ? sd_token(channel, f - 1) : ""},
-                               {"next", f + 1 < frames ? sd_token(channel, f + 1) : ""}});
+      scene_rows[channel].push_back({{"token", sd},
+                                     {"sample_token", tok},
+                                     {"ego_pose_token", sd},
+                                     {"calibrated_sensor_token", calib},
+                                     {"timestamp", timestamp},
+                                     {"fileformat", format},
+                                     {"is_key_frame", sweep == 0},
+                                     {"height", height},
+                                     {"width", width},
+                                     {"filename", file}});
     };
+    // The sweeps since the previous key frame (they belong to this sample): every camera at 12 Hz
+    // from its previous key frame, LIDAR_TOP at 20 Hz; the ego pose of each moment. A camera sweep's
+    // image is this key frame's at 1/8 of the size (not rendered at the sweep's moment).
+    const double dt = options.synthetic().frame_interval(), now = static_cast<double>(f) * dt;
+    auto sweeps = [&](const std::string& channel, double offset, double hz,
+                      const std::function<std::string(int64_t)>& file, const char* format, int64_t width,
+                      int64_t height, const std::string& calib) {
+      if (f == 0) return;
+      int k = 1;
+      for (double t = now - dt + offset + 1.0 / hz; t < now + offset - 1e-6; t = now - dt + offset + ++k / hz) {
+        const int64_t ts = sample.timestamp - std::llround((now - t) * 1e6);
+        add_sample_data(channel, calib, file(ts), format, width, height, ts,
+                        ego_pose(scene.network.roads[0], scene.trajectory, t), k);
+      }
+    };
+    const cv::Size sweep_size(std::max<int>(1, static_cast<int>(write.image_width / 8)),
+                              std::max<int>(1, static_cast<int>(write.image_height / 8)));
+    for (size_t v = 0; v < sample.views.size(); ++v) {
+      const auto& view = sample.views[v];
+      cv::Mat bgr, small;
+      cv::cvtColor(view.image, bgr, cv::COLOR_RGB2BGR);
+      cv::resize(bgr, small, sweep_size, 0, 0, cv::INTER_AREA);
+      sweeps(
+          view.name, scene.fire_offsets[v], 12.0,
+          [&](int64_t ts) {
+            const std::string file =
+                "sweeps/" + view.name + "/" + name + "__" + view.name + "__" + std::to_string(ts) + ".jpg";
+            if (!cv::imwrite((root / file).string(), small, params))
+              throw runtime_error((root / file).string(), "cannot write JPEG");
+            return file;
+          },
+          "jpg", sweep_size.width, sweep_size.height, calib_tokens[v]);
+    }
+    sweeps(
+        "LIDAR_TOP", 0.0, 20.0,
+        [&](int64_t ts) {
+          const std::string file = "sweeps/LIDAR_TOP/" + name + "__LIDAR_TOP__" + std::to_string(ts) + ".pcd.bin";
+          write_file_atomic((root / file).string(), ground_point_cloud());
+          return file;
+        },
+        "pcd", 0, 0, calib_tokens[scene.rig.size()]);
     for (size_t v = 0; v < sample.views.size(); ++v) {
       const auto& view = sample.views[v];
       const int64_t fired = sample.timestamp + std::llround(scene.fire_offsets[v] * 1e6);

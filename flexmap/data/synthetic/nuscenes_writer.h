@@ -17,6 +17,8 @@
 //     (float32 x, y, z, intensity, ring per point: a grid of ground points, so tools that open it work)
 //   <root>/samples/RADAR_*/<scene>__RADAR_*__<timestamp>.pcd   the five radars' key frames (empty .pcd
 //     v0.7 clouds), not synchronised to the LiDAR (kRadars: -31 .. +21 ms), each with its own ego pose
+//   <root>/sweeps/<CHANNEL>/...              non-key frames between key frames (is_key_frame false): the
+//     cameras at 12 Hz (the key frame's image at 1/8 size), LIDAR_TOP at 20 Hz; each its own ego pose
 //   <root>/splits.json                      {"train": [scene names], "val": [scene names]}
 // Every synthetic scene is its own log and map location ("synth-<seed>-<split>-<scene>"), since each
 // scene has its own road network. Sample tokens are the on-the-fly tokens hashed (nuscenes_token),

@@ -96,9 +96,14 @@ TEST_CASE("chain problems: a loop, a wrong prev, a wrong count, an unknown pose 
   for (auto& s : sample) {
     if (s["token"] == s0) s["prev"] = std::string(32, 'b');  // scene 0: wrong prev of the first sample
   }
-  scene[1]["nbr_samples"] = 4;                      // scene 1: wrong count
-  scene[2]["log_token"] = std::string(32, 'c');     // scene 2 (val): unknown log
-  sd[42]["ego_pose_token"] = std::string(32, 'd');  // the first val key frame: unknown ego pose
+  scene[1]["nbr_samples"] = 4;                   // scene 1: wrong count
+  scene[2]["log_token"] = std::string(32, 'c');  // scene 2 (val): unknown log
+  for (auto& row : sd) {                         // the first val sample's CAM_FRONT key frame: an unknown ego pose
+    if (row["sample_token"] == scene[2]["first_sample_token"] && row["is_key_frame"].get<bool>() &&
+        row["filename"].get<std::string>().rfind("samples/CAM_FRONT/", 0) == 0) {
+      row["ego_pose_token"] = std::string(32, 'd');
+    }
+  }
   testing::write_json_file(tables + "sample.json", sample);
   testing::write_json_file(tables + "scene.json", scene);
   testing::write_json_file(tables + "sample_data.json", sd);

@@ -30,7 +30,7 @@ TEST_CASE("nuScenes tokens are 32 hex digits held in 128 bits", "[data][nuscenes
   CHECK_FALSE(Token::parse("01234567-89ab-cdef-FEDC-BA987654321x"));
 }
 
-TEST_CASE("the tables keep the camera and LIDAR_TOP key frames and the poses they use, not the radars'",
+TEST_CASE("the tables keep the camera and LIDAR_TOP key frames and the poses they use, not radars or sweeps",
           "[data][nuscenes]") {
   const auto t = NuscenesTables::load(testing::shared_small_copy(), "v1.0-synthetic", 2);
   CHECK(t.scenes.size() == 3);
@@ -38,7 +38,7 @@ TEST_CASE("the tables keep the camera and LIDAR_TOP key frames and the poses the
   CHECK(t.sensors.size() == 12);        // 6 cameras, LIDAR_TOP, 5 radars
   CHECK(t.key_frames.size() == 9 * 7);  // the radars' key frames are read past
   CHECK(t.ego_poses.size() == 9 * 7);
-  CHECK(t.stats.sample_data_rows == 9 * 12);
+  CHECK(t.stats.sample_data_rows == 9 * 12 + 3 * 2 * 39);  // key frames, and 39 sweeps between key frames
   for (const auto& s : t.samples) CHECK(t.key_frames_of_sample.at(s.token).size() == 7);
   int lidar = 0;
   for (const auto& s : t.sensors) lidar += s.channel == "LIDAR_TOP" && s.modality == "lidar";
@@ -62,7 +62,7 @@ TEST_CASE("sweeps and radar rows are read and dropped", "[data][nuscenes]") {
   sd.push_back(sweep);
   testing::write_json_file(path, sd);
   const auto t = NuscenesTables::load(root, "v1.0-synthetic");
-  CHECK(t.stats.sample_data_rows == 9 * 12 + 1);  // the copy's radar key frames and one sweep
+  CHECK(t.stats.sample_data_rows == 9 * 12 + 3 * 2 * 39 + 1);  // the copy's radars and sweeps, one more sweep
   CHECK(t.key_frames.size() == 63);
   fs::remove_all(root);
 }

@@ -57,8 +57,10 @@ TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion an
              log = load(tables / "log.json"), map = load(tables / "map.json");
   CHECK(scene.size() == 2);
   CHECK(sample.size() == 5);
-  CHECK(sample_data.size() == 60);  // 6 cameras, LIDAR_TOP and 5 radars per sample
-  CHECK(ego_pose.size() == 60);     // each at its own timestamp
+  // Per sample 6 cameras, LIDAR_TOP and 5 radars; between key frames 5 sweeps of each camera
+  // (12 Hz) and 9 of LIDAR_TOP (20 Hz): 5 x 12 + (2 + 1) x 39.
+  CHECK(sample_data.size() == 177);
+  CHECK(ego_pose.size() == 177);  // each at its own timestamp
   CHECK(calib.size() == 24);
   CHECK(sensor.size() == 12);
   CHECK(log.size() == 2);
@@ -96,20 +98,38 @@ TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion an
   for (const auto& sd : sample_data) {
     const auto& channel =
         sensors.at(calibs.at(sd["calibrated_sensor_token"])["sensor_token"])["channel"].get<std::string>();
-    if (channel != "LIDAR_TOP" || sd["sample_token"] != nuscenes_token("sample/" + fly.token)) continue;
+    if (channel != "LIDAR_TOP" || sd["sample_token"] != nuscenes_token("sample/" + fly.token) ||
+        !sd["is_key_frame"].get<bool>())
+      continue;
     CHECK(sd["timestamp"] == fly.timestamp);
     const auto& pose = poses.at(sd["ego_pose_token"]);
     lidar_vehicle = Eigen::Vector3d(pose["translation"][0], pose["translation"][1], pose["translation"][2]);
   }
   REQUIRE(lidar_vehicle.allFinite());
-  int checked_images = 0, radars = 0;
+  int checked_images = 0, radars = 0, sweeps = 0;
+  const auto by_sd = by_token(sample_data);
   for (const auto& sd : sample_data) {
     REQUIRE(samples.count(sd["sample_token"]) == 1);
     REQUIRE(poses.count(sd["ego_pose_token"]) == 1);
     REQUIRE(calibs.count(sd["calibrated_sensor_token"]) == 1);
-    CHECK(sd["is_key_frame"] == true);
     const auto channel =
         sensors.at(calibs.at(sd["calibrated_sensor_token"])["sensor_token"])["channel"].get<std::string>();
+    // prev / next link the channel's rows in time order.
+    if (sd["next"] != "") {
+      const auto& next = by_sd.at(sd["next"]);
+      CHECK(next["prev"] == sd["token"]);
+      CHECK(next["timestamp"].get<int64_t>() > sd["timestamp"].get<int64_t>());
+      CHECK(next["calibrated_sensor_token"] == sd["calibrated_sensor_token"]);
+    }
+    if (!sd["is_key_frame"].get<bool>()) {
+      // A sweep: its file under sweeps/, before its sample's key frame of the channel.
+      CHECK(sd["filename"].get<std::string>().rfind("sweeps/" + channel + "/", 0) == 0);
+      CHECK(fs::is_regular_file(fs::path(root) / sd["filename"].get<std::string>()));
+      CHECK(sd["timestamp"].get<int64_t>() < samples.at(sd["sample_token"])["timestamp"].get<int64_t>());
+      CHECK(poses.at(sd["ego_pose_token"])["timestamp"] == sd["timestamp"]);
+      ++sweeps;
+      continue;
+    }
     if (channel == "LIDAR_TOP") {
       // A .pcd.bin of 21 x 21 ground points, 5 float32 each; the ground is 1.84 m below the LiDAR.
       const auto path = fs::path(root) / sd["filename"].get<std::string>();
@@ -167,6 +187,7 @@ TEST_CASE("the nuScenes writer produces linked v1.0 tables with map expansion an
   }
   CHECK(checked_images == 6);
   CHECK(radars == 25);
+  CHECK(sweeps == 117);
 
   // (The GT read back through the map expansion: test_nuscenes_dataset.cpp.)
   const auto& train_scene = scene[0]["name"] == "synth-5-train-0000" ? scene[0] : scene[1];

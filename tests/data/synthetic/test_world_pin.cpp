@@ -121,9 +121,9 @@ TEST_CASE("the nuScenes writer's files are pinned for a small world", "[data][sy
     (jpeg ? pixels : content).bytes(bytes.data(), bytes.size());
   }
   INFO(files.size() << " files (" << jpegs << " JPEG), content " << content.h << "ull, pixels " << pixels.h << "ull");
-  CHECK(files.size() == 78u);  // 1600 x 900 images, a LIDAR_TOP and 5 radar point clouds per sample, tables, maps
-  CHECK(jpegs == 30);          // 5 samples x 6 cameras
-  CHECK(content.h == 15633190997866175005ull);
-  CHECK(pixels.h == 4073452900657417285ull);
+  CHECK(files.size() == 195u);  // images, LiDAR and radar clouds per sample, the sweeps between, tables, maps
+  CHECK(jpegs == 120);          // 5 samples x 6 cameras, and 3 x 6 x 5 camera sweeps
+  CHECK(content.h == 5129566785969241545ull);
+  CHECK(pixels.h == 7112925842034407275ull);
   fs::remove_all(root);
 }
