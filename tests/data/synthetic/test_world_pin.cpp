@@ -15,6 +15,9 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
 #include "flexmap/data/synthetic/nuscenes_writer.h"
 #include "flexmap/data/synthetic/synthetic_dataset.h"
 #include "flexmap/experiment/experiment_config.h"
@@ -96,6 +99,7 @@ TEST_CASE("the shipped smoke world is pinned: images and GT of four samples", "[
 }
 
 TEST_CASE("the nuScenes writer's files are pinned for a small world", "[data][synthetic][pin]") {
+  constexpr int64_t kMaskPixels = 1199585;  // drivable pixels of the two scenes' masks
   namespace fs = std::filesystem;
   auto o = flexmap::testing::small_synthetic_options(5);
   o.synthetic().num_train_samples(3).num_val_samples(2).frames_per_scene(3);
@@ -109,21 +113,32 @@ TEST_CASE("the nuScenes writer's files are pinned for a small world", "[data][sy
     if (entry.is_regular_file()) files.push_back(fs::relative(entry.path(), root));
   }
   std::sort(files.begin(), files.end());
-  Fnv content, pixels;  // every file's name and the non-image files' bytes; the JPEGs' bytes
-  int64_t jpegs = 0;
+  // Every file's name and the non-image files' bytes; the JPEGs' bytes. The drivable-area masks
+  // (PNG) are counted, not hashed: OpenCV's polygon fill differs between releases by a few edge
+  // pixels (4.6 against 4.10, on the smoke world's first two scenes: 180 and 56 of 12.5 M and 13.6 M).
+  Fnv content, pixels;
+  int64_t jpegs = 0, mask_pixels = 0;
   for (const auto& rel : files) {
     const std::string name = rel.generic_string();
+    content.bytes(name.data(), name.size());
+    if (rel.extension() == ".png") {
+      const cv::Mat mask = cv::imread((fs::path(root) / rel).string(), cv::IMREAD_GRAYSCALE);
+      REQUIRE(!mask.empty());
+      mask_pixels += cv::countNonZero(mask);
+      continue;
+    }
     std::ifstream in(fs::path(root) / rel, std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    content.bytes(name.data(), name.size());
     const bool jpeg = rel.extension() == ".jpg";
     jpegs += jpeg;
     (jpeg ? pixels : content).bytes(bytes.data(), bytes.size());
   }
-  INFO(files.size() << " files (" << jpegs << " JPEG), content " << content.h << "ull, pixels " << pixels.h << "ull");
+  INFO(files.size() << " files (" << jpegs << " JPEG), content " << content.h << "ull, pixels " << pixels.h
+                    << "ull, drivable mask pixels " << mask_pixels);
+  CHECK(std::abs(mask_pixels - kMaskPixels) <= kMaskPixels / 200);  // within 0.5 % (4.10 against 4.6: up to 0.08 %)
   CHECK(files.size() == 195u);  // images, LiDAR and radar clouds per sample, the sweeps between, tables, maps
   CHECK(jpegs == 120);          // 5 samples x 6 cameras, and 3 x 6 x 5 camera sweeps
-  CHECK(content.h == 5129566785969241545ull);
+  CHECK(content.h == 11126052723668762317ull);
   CHECK(pixels.h == 7112925842034407275ull);
   fs::remove_all(root);
 }
