@@ -88,34 +88,27 @@ Sample SyntheticDataset::sample(const SyntheticScene& scene, int64_t frame, cons
   out.timestamp = timestamp(scene.scene, frame);
   out.ego_to_global = ego_pose(scene, frame);
 
+  // The rig cameras asked for, in the order asked for (every name must be a rig camera).
+  std::vector<size_t> order;
+  for (size_t k = 0; k < scene.rig.size() && cameras.empty(); ++k) order.push_back(k);
+  for (const auto& name : cameras) {
+    auto it = std::find_if(scene.rig.begin(), scene.rig.end(), [&](const auto& c) { return c.name == name; });
+    if (it == scene.rig.end())
+      throw input_error(out.token, "camera '" + name + "' is not in the rig '" + o.rig() + "'");
+    order.push_back(static_cast<size_t>(it - scene.rig.begin()));
+  }
   // Each camera as it fired: from the ego pose at its own moment, expressed in the sample's frame.
   std::vector<geometry::CameraModel> selected;
   std::vector<geometry::Rigid3> fired_from;  // the ego pose each camera fired from
   const geometry::Rigid3 global_to_ego = out.ego_to_global.inverse();
-  for (size_t k = 0; k < scene.rig.size(); ++k) {
-    const auto& c = scene.rig[k];
-    if (!cameras.empty() && std::find(cameras.begin(), cameras.end(), c.name) == cameras.end()) continue;
+  for (const size_t k : order) {
     const geometry::Rigid3 pose = synthetic::ego_pose(
         scene.network.roads[0], scene.trajectory,
         static_cast<double>(frame) * options().synthetic().frame_interval() + scene.fire_offsets[k]);
-    geometry::CameraModel fired = c;
-    fired.cam_to_ego = global_to_ego * pose * c.cam_to_ego;
+    geometry::CameraModel fired = scene.rig[k];
+    fired.cam_to_ego = global_to_ego * pose * scene.rig[k].cam_to_ego;
     selected.push_back(fired);
     fired_from.push_back(pose);
-  }
-  if (!cameras.empty()) {
-    // In the order asked for; every name must be a rig camera.
-    std::vector<geometry::CameraModel> ordered;
-    std::vector<geometry::Rigid3> ordered_from;
-    for (const auto& name : cameras) {
-      auto it = std::find_if(selected.begin(), selected.end(), [&](const auto& c) { return c.name == name; });
-      if (it == selected.end())
-        throw input_error(out.token, "camera '" + name + "' is not in the rig '" + o.rig() + "'");
-      ordered.push_back(*it);
-      ordered_from.push_back(fired_from[static_cast<size_t>(it - selected.begin())]);
-    }
-    selected = std::move(ordered);
-    fired_from = std::move(ordered_from);
   }
   const int64_t p = request.num_points > 0 ? request.num_points : options().gt().num_points();
   auto gt = geometry::build_views_gt(scene.layers, out.ego_to_global, selected, options().gt(), p, out.token);
@@ -136,9 +129,7 @@ Sample SyntheticDataset::sample(const SyntheticScene& scene, int64_t frame, cons
     view.gt = std::move(gt[v]);
     if (with_images) {
       // Per image: a small exposure / white-balance change around the scene's, and fresh noise.
-      const auto camera_index = static_cast<uint64_t>(
-          std::find_if(scene.rig.begin(), scene.rig.end(), [&](const auto& c) { return c.name == view.name; }) -
-          scene.rig.begin());
+      const auto camera_index = static_cast<uint64_t>(order[v]);  // the camera's place in the rig
       Rng rng(
           mix_seed({scene.seed, static_cast<uint64_t>(Stream::kFrame), static_cast<uint64_t>(frame), camera_index}));
       SyntheticPhotometricOptions small = o.photometric();
