@@ -9,6 +9,7 @@ flexmap_area(data_synthetic
     synthetic_dataset.cpp
     sample_drawing.cpp
     nuscenes_writer.cpp
+    nuscenes_map_writer.cpp
     av2_writer.cpp
     synthetic_entry.cpp
   DEPS
